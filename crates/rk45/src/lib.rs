@@ -215,6 +215,22 @@ pub struct DenseSegment<const N: usize> {
 }
 
 impl<const N: usize> DenseSegment<N> {
+    /// A zero-length segment that evaluates to `y` everywhere (a placeholder for
+    /// fixed-capacity storage, or the "solution" of an empty interval).
+    pub fn constant(t: f64, y: SVector<f64, N>) -> Self {
+        Self {
+            t0: t,
+            h: 0.0,
+            r: [
+                y,
+                SVector::zeros(),
+                SVector::zeros(),
+                SVector::zeros(),
+                SVector::zeros(),
+            ],
+        }
+    }
+
     /// End of the step.
     pub fn t1(&self) -> f64 {
         self.t0 + self.h
@@ -232,6 +248,9 @@ impl<const N: usize> DenseSegment<N> {
 
     /// Interpolated state at `t` (extrapolates outside the step; callers stay inside).
     pub fn eval(&self, t: f64) -> SVector<f64, N> {
+        if self.h == 0.0 {
+            return self.r[0];
+        }
         // Hairer's CONTD5: y = r1 + θ (r2 + (1-θ) (r3 + θ (r4 + (1-θ) r5))).
         let th = (t - self.t0) / self.h;
         let th1 = 1.0 - th;
@@ -240,6 +259,9 @@ impl<const N: usize> DenseSegment<N> {
 
     /// Derivative of the interpolant with respect to `t` at `t`.
     pub fn eval_derivative(&self, t: f64) -> SVector<f64, N> {
+        if self.h == 0.0 {
+            return SVector::zeros();
+        }
         // d/dθ of the CONTD5 polynomial, divided by h.
         let th = (t - self.t0) / self.h;
         let th1 = 1.0 - th;
