@@ -9,8 +9,9 @@ use crate::{BallState, Error, FullModel, Parameters};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightOptions {
     /// The integrator's options. [`FlightOptions::planning`] sets rtol = 1e-10,
-    /// atol = 1e-12 (m and m/s), which keeps a 1 s flight's position error near 1e-10 m,
-    /// well under a micrometre.
+    /// atol = 1e-12 (m and m/s): the Sec. 6.1 ball flown for 1 s (47 steps) is off by
+    /// 2.2e-11 m and 4.9e-11 m/s from DOP853 at rtol 1e-14 (tests/cross_check.rs), well
+    /// under a micrometre.
     pub integrator: Options,
 }
 
@@ -68,7 +69,8 @@ pub fn propagate(
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Stops {
     /// Stop when the ball centre comes down (z decreasing) to this height, m. A landing on
-    /// the table top is `Some(r)`.
+    /// the table top is `Some(r)`. A crossing from above counts; a start exactly at the
+    /// height (e.g. right after a bounce) does not, only the next descent through it.
     pub touchdown_z: Option<f64>,
     /// Stop when the centre crosses the plane x = this value, m, moving with the given
     /// sign of v_x (`Direction::Falling`: towards smaller x, i.e. towards our end).

@@ -28,6 +28,32 @@
 //! ([`table`]). The ball state is its centre's position and velocity and its spin.
 //!
 //! This crate knows nothing of paddles or solvers.
+//!
+//! # Example
+//!
+//! The seed paper's Sec. 6.1 incoming ball, flown to the impact time 0.5 s; the paper
+//! prints p_B^i = (−0.1394, 0.7892, 0.4820) m and v_B^- = (−2.4156, 0.1570, −2.9788) m/s.
+//!
+//! ```
+//! use ball_dynamics::{BallState, FlightOptions, Parameters, propagate};
+//! use nalgebra::Vector3;
+//!
+//! let ball = BallState::new(
+//!     Vector3::new(1.2, 0.7, 0.9),    // m
+//!     Vector3::new(-3.0, 0.2, 1.5),   // m/s
+//!     Vector3::new(0.0, 150.0, 0.0),  // rad/s
+//! );
+//! let params = Parameters::serra2016();
+//! let (at_impact, stats) = propagate(&params, &ball, 0.5, &FlightOptions::planning())?;
+//! let printed_p = Vector3::new(-0.1394, 0.7892, 0.4820);
+//! let printed_v = Vector3::new(-2.4156, 0.1570, -2.9788);
+//! // The position to the print's rounding; the velocity to 2.7e-4 (v_z), inside the
+//! // issue's 5e-4 (tests/paper_6_1.rs says why).
+//! assert!((at_impact.position - printed_p).amax() < 5e-5);
+//! assert!((at_impact.velocity - printed_v).amax() < 5e-4);
+//! assert!(stats.accepted_steps < 100);
+//! # Ok::<(), ball_dynamics::Error>(())
+//! ```
 #![deny(missing_docs)]
 
 pub mod flight;

@@ -76,6 +76,8 @@ impl LiuModel {
         // eq. (6c): free fall.
         pos.z = p.z + v.z * t - 0.5 * self.g * t * t;
         vel.z = v.z - self.g * t;
+        check_finite(&pos, "Liu flight position (overflow)")?;
+        check_finite(&vel, "Liu flight velocity (overflow)")?;
         Ok((pos, vel))
     }
 
@@ -85,13 +87,15 @@ impl LiuModel {
         if c == 0.0 || v0 == 0.0 {
             return Ok((x0 + v0 * t, v0));
         }
-        let q = 1.0 + c * v0.abs() * t;
-        if q <= 0.0 {
+        // q = 1 + a; ln(q) is taken as ln_1p(a), exact to an ulp also for short flights and
+        // slow components, where 1 + a would round a away.
+        let a = c * v0.abs() * t;
+        if a.is_nan() || a <= -1.0 {
             return Err(Error::LiuSingular {
                 reason: "backward in time, the quadratic drag's speed diverges before t",
             });
         }
-        Ok((x0 + v0.signum() * q.ln() / c, v0 / q))
+        Ok((x0 + v0.signum() * a.ln_1p() / c, v0 / (1.0 + a)))
     }
 
     /// The velocity (m/s) that carries the ball from `p` to `q` in time `t` > 0 (s) under

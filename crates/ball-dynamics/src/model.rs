@@ -49,7 +49,8 @@ impl BallState {
     }
 }
 
-/// The spin-axis factor f of eq. (3), in [0, 1].
+/// The spin-axis factor f of eq. (3), in [0, 1] for every finite `v` and `w` (NaN if `v_x`,
+/// `v_y` or a component of `w` is not finite; f does not depend on `v_z`).
 ///
 /// Read as parameters.md says: the numerator is `(v_x² + v_y²) ω_z²`, and where the
 /// denominator `(v_x ω_y − v_y ω_x)²` vanishes, `f = 1` if `ω_z = 0` and `f = 0` otherwise.
@@ -57,14 +58,52 @@ impl BallState {
 /// which equals eq. (3) wherever it is defined and needs no division by `d`.
 pub fn spin_factor(v: &Vector3<f64>, w: &Vector3<f64>) -> f64 {
     let d = v.x * w.y - v.y * w.x;
-    let n = (v.x * v.x + v.y * v.y) * w.z * w.z;
+    // n as a sum of squares of products, so that no subnormal intermediate is scaled up.
+    let (a, b) = (v.x * w.z, v.y * w.z);
+    let n = a * a + b * b;
     let den = d * d + n;
-    if den == 0.0 {
-        // Both d and n vanish: the limit of eq. (3) (parameters.md).
-        if w.z == 0.0 { 1.0 } else { 0.0 }
-    } else {
+    if den.is_normal() {
+        // Nothing overflowed, and whatever underflowed is below an ulp of den.
         d.abs() / den.sqrt()
+    } else {
+        spin_factor_rescaled(v, w)
     }
+}
+
+/// The slow path of [`spin_factor`], for a denominator that is zero, subnormal, infinite or
+/// NaN. f is homogeneous of degree 0 in `(v_x, v_y)` and in `ω` separately, so both are
+/// scaled by powers of two (exactly: no mantissa changes) to a largest component near 1;
+/// `hypot` then avoids under- and overflow. The result is the fast path's at a scale where
+/// that one applies.
+fn spin_factor_rescaled(v: &Vector3<f64>, w: &Vector3<f64>) -> f64 {
+    // Checked first: f64::max ignores NaN, so the scales below would hide it.
+    if !(v.x.is_finite() && v.y.is_finite() && w.iter().all(|c| c.is_finite())) {
+        return f64::NAN;
+    }
+    // The limit of eq. (3) where both d and n vanish (parameters.md).
+    let limit = if w.z == 0.0 { 1.0 } else { 0.0 };
+    let sv = v.x.abs().max(v.y.abs());
+    let sw = w.x.abs().max(w.y.abs()).max(w.z.abs());
+    if sv == 0.0 || sw == 0.0 {
+        return limit;
+    }
+    let [vx, vy] = scale_to_unit_exponent([v.x, v.y], sv);
+    let [wx, wy, wz] = scale_to_unit_exponent([w.x, w.y, w.z], sw);
+    let a = (vx * wy - vy * wx).abs();
+    let b = vx.hypot(vy) * wz.abs();
+    let h = a.hypot(b);
+    if h == 0.0 { limit } else { (a / h).min(1.0) }
+}
+
+/// Multiplies `x` by the power of two that brings the binary exponent of `m` (its largest
+/// |component|, finite and > 0) to about 0. The factor is applied in two halves, each
+/// representable, so the products are exact unless a component falls below the normal
+/// range, i.e. is under 2^-1021 times the largest (a spread far outside any ball state).
+fn scale_to_unit_exponent<const K: usize>(x: [f64; K], m: f64) -> [f64; K] {
+    // m in [2^-1074, 2^1024): e in [-1074, 1023], and both halves within 2^±537.
+    let e = m.log2().floor() as i32;
+    let (s1, s2) = (2f64.powi(-e / 2), 2f64.powi(-e - (-e / 2)));
+    x.map(|c| c * s1 * s2)
 }
 
 /// The ball's acceleration of eq. (1b), m/s²: `−g e₃ − k_d ‖v‖ v + k_l ω × v`.

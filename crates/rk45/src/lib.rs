@@ -149,7 +149,7 @@ impl Options {
                 reason: "must be finite and positive",
             });
         }
-        if !(self.h_max > 0.0) {
+        if self.h_max.is_nan() || self.h_max <= 0.0 {
             return Err(Error::InvalidOption {
                 name: "h_max",
                 value: self.h_max,
