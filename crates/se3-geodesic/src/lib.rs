@@ -1,0 +1,337 @@
+//! Minimum-acceleration trajectories on SE(3) between two boundary states (Serra et al.
+//! 2016, Sec. 5, after Žefran, Kumar & Croke 1998).
+//!
+//! The paddle moves over `[t_a, t_b]` from a start state to an end state (position `p`,
+//! world-frame velocity `ṗ`, orientation `R`, body-frame angular velocity `ω` with
+//! `Ṙ = R S(ω)`, eq. (1d)), minimising the acceleration functional (12),
+//!
+//! ```text
+//!     J = ∫ ⟨∇_V V, ∇_V V⟩ dt = α ∫ |ω̇|² dt + β ∫ |p̈|² dt,     W = diag(αI, βI).
+//! ```
+//!
+//! With this metric the Euler–Lagrange equations (13) split into
+//!
+//! ```text
+//!     ω⃛ + ω × ω̈ = 0          (14a)        p⁽⁴⁾ = 0          (14b)
+//! ```
+//!
+//! with `R, ω` given at both ends (15) and `p, ṗ` given at both ends (16). The translation is
+//! the cubic Hermite polynomial in closed form. The rotation is a nonlinear two-point
+//! boundary value problem on SO(3), solved here in time normalised to `τ ∈ [0, 1]`:
+//!
+//! - **closed form** ([`SolverUsed::ClosedForm`]): when both boundary rates are zero (the
+//!   paper's case) — or, more generally, along the axis `u` of `ξ = Log(R_aᵀ R_b)` — the
+//!   geodesic `R(t) = R_a Exp(s(t) u)` with the cubic timing `s` meeting the boundary
+//!   values solves (14a) exactly (`ω ∥ ω̈`, `s⁽⁴⁾ = 0`);
+//! - **shooting** ([`SolverUsed::Shooting`], module `shooting`): (14a) integrated once,
+//!   `ω̈ + ω × ω̇ = c`, unknowns `(ω̇(t_a), c)`, integrated by `rk45` on SO(3) with a
+//!   Runge–Kutta–Munthe-Kaas (Lie-group) step or a renormalised quaternion; terminal
+//!   residual `(Log(R_bᵀ R(t_b)), ω(t_b) − ω_b)`. Levenberg–Marquardt (MINPACK, crate
+//!   `levenberg-marquardt`) with the Jacobian from the variational equations converges on
+//!   coarse integrations (1e-6), then chord-Newton steps with that Jacobian polish the
+//!   solution on integrations at the requested `rtol` until `boundary_tol` is met. Initial
+//!   guess: the closed form (a cubic in exponential coordinates when the rates are not
+//!   zero). No heap allocation;
+//! - **collocation** ([`SolverUsed::Collocation`], module `collocation`): an independent
+//!   spectral collocation of (14a) itself on Chebyshev nodes, Newton's method with `faer`
+//!   LU; the fallback when shooting fails, and its cross-check in the tests.
+//!
+//! Both numerical solutions are stored the same way: values of the orientation (unit
+//! quaternion), `ω`, `ω̇` and the running cost at at most [`MAX_NODES`] Chebyshev–Lobatto
+//! nodes, evaluated anywhere by barycentric interpolation (the shooting's dense output is
+//! resampled, the degree raised until the interpolant matches it to `10 rtol` between
+//! nodes). A [`Trajectory`] is therefore a fixed-size value (about 6 KB), `Clone` by copy.
+//!
+//! The paper's baseline (Sec. 6.3), cubic YX Euler angles meeting the same boundary
+//! conditions, is [`euler_baseline`]; the cost difference `J_Euler − J_optimal` is what
+//! its Figures 3-6 (c) plot.
+//!
+//! **Integrator choice (measured; test `step_counts` in `tests/cross_check.rs`, and the
+//! benches).** Steps of the final integration at the default `rtol = 1e-10` (at 1e-12 in
+//! brackets), Lie group vs quaternion: on a geodesic (zero rates forced through shooting,
+//! `R_Y(π/2) → R_Y(1) R_X(0.1)` in 0.08 s) 4 vs 27 (5 vs 63) — in exponential coordinates
+//! a geodesic's orientation is as smooth as its timing law, while the quaternion carries
+//! the trigonometry of `Exp`; off the geodesic (the benches' non-zero rates: 38 vs 37
+//! (91 vs 90); the SciPy reference example: 41 vs 41 (98 vs 97)) both are limited by the
+//! rate dynamics and the quaternion's cheaper step is ~10% faster. Rates near the geodesic
+//! are what replanning mid-stroke produces, so [`ShootingIntegrator::LieGroup`] is the
+//! default.
+//!
+//! This crate knows nothing of balls: it takes boundary states and a time interval.
+//!
+//! ```
+//! use nalgebra::{Rotation3, Vector3};
+//! use se3_geodesic::{plan, BoundaryState, Options, SolverUsed};
+//!
+//! let start = BoundaryState::at_rest(
+//!     Vector3::zeros(),
+//!     Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::FRAC_PI_2),
+//! );
+//! let end = BoundaryState {
+//!     position: Vector3::new(-0.15, 0.7, 0.25),
+//!     velocity: Vector3::new(1.4, 0.0, -0.1),
+//!     orientation: Rotation3::from_axis_angle(&Vector3::y_axis(), 0.5),
+//!     angular_velocity: Vector3::new(0.0, 0.0, 2.0),
+//! };
+//! let traj = plan(&start, &end, 0.0, 0.08, &Options::default()).unwrap();
+//! assert_eq!(traj.solver(), SolverUsed::Shooting);
+//! let s = traj.eval(0.08).unwrap();
+//! assert!((s.angular_velocity - end.angular_velocity).norm() < 1e-10);
+//! assert!(traj.cost().rotational > 0.0);
+//! ```
+#![deny(missing_docs)]
+
+mod collocation;
+mod error;
+mod euler;
+mod hermite;
+mod options;
+mod path;
+mod quadrature;
+mod shooting;
+mod so3;
+mod storage;
+mod trajectory;
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+pub use error::Error;
+pub use euler::{EulerBaseline, euler_baseline};
+pub use options::{Options, ShootingIntegrator, Solver};
+pub use path::MAX_NODES;
+
+pub use trajectory::{Cost, Sample, SolverUsed, Stats, Trajectory};
+
+use hermite::Hermite;
+use path::{GeodesicPath, RotationPath};
+use shooting::Problem;
+
+/// The paddle's state at one end of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryState {
+    /// Position `p` (m, world frame).
+    pub position: Vector3<f64>,
+    /// Linear velocity `ṗ` (m/s, world frame).
+    pub velocity: Vector3<f64>,
+    /// Orientation `R` (body to world); must be orthonormal to `Options::orthonormality_tol`.
+    pub orientation: Rotation3<f64>,
+    /// Angular velocity `ω` (rad/s, body frame: `Ṙ = R S(ω)`, eq. (1d)).
+    pub angular_velocity: Vector3<f64>,
+}
+
+impl BoundaryState {
+    /// A state at rest (zero linear and angular velocity).
+    pub fn at_rest(position: Vector3<f64>, orientation: Rotation3<f64>) -> Self {
+        Self {
+            position,
+            velocity: Vector3::zeros(),
+            orientation,
+            angular_velocity: Vector3::zeros(),
+        }
+    }
+}
+
+pub(crate) struct Validated {
+    pub rotation: Rotation3<f64>,
+    pub quaternion: UnitQuaternion<f64>,
+}
+
+pub(crate) fn validate_interval(t_a: f64, t_b: f64) -> Result<(), Error> {
+    if !(t_a.is_finite() && t_b.is_finite() && t_b > t_a) {
+        return Err(Error::EmptyInterval { t_a, t_b });
+    }
+    Ok(())
+}
+
+pub(crate) fn validate_state(
+    s: &BoundaryState,
+    is_start: bool,
+    tol: f64,
+) -> Result<Validated, Error> {
+    let names: [&'static str; 5] = if is_start {
+        [
+            "start",
+            "start.position",
+            "start.velocity",
+            "start.orientation",
+            "start.angular_velocity",
+        ]
+    } else {
+        [
+            "end",
+            "end.position",
+            "end.velocity",
+            "end.orientation",
+            "end.angular_velocity",
+        ]
+    };
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !finite(s.position.as_slice()) {
+        return Err(Error::NonFinite { what: names[1] });
+    }
+    if !finite(s.velocity.as_slice()) {
+        return Err(Error::NonFinite { what: names[2] });
+    }
+    let m = s.orientation.matrix();
+    if !finite(m.as_slice()) {
+        return Err(Error::NonFinite { what: names[3] });
+    }
+    if !finite(s.angular_velocity.as_slice()) {
+        return Err(Error::NonFinite { what: names[4] });
+    }
+    let deviation = (m.transpose() * m - nalgebra::Matrix3::identity()).amax();
+    let det = m.determinant();
+    if !(deviation <= tol && det > 0.0) {
+        return Err(Error::NotOrthonormal {
+            which: names[0],
+            deviation,
+            tolerance: tol,
+            det,
+        });
+    }
+    // The nearest unit quaternion; the matrix is re-derived from it so that both agree.
+    let quaternion = UnitQuaternion::new_normalize(
+        UnitQuaternion::from_rotation_matrix(&s.orientation).into_inner(),
+    );
+    Ok(Validated {
+        rotation: quaternion.to_rotation_matrix(),
+        quaternion,
+    })
+}
+
+/// The optimal translation, eq. (14b) with (16): the cubic Hermite polynomial, in
+/// normalised time.
+pub(crate) fn translation(start: &BoundaryState, end: &BoundaryState, d: f64) -> Hermite<3> {
+    Hermite::new(
+        start.position,
+        start.velocity * d,
+        end.position,
+        end.velocity * d,
+    )
+}
+
+/// The closed form, if the normalised boundary rates lie along the geodesic's axis to within
+/// `tol` (rad/s, after dividing by `T`); else the off-axis part (rad/s).
+fn closed_form(p: &Problem, d: f64, tol: f64) -> Result<GeodesicPath, f64> {
+    let xi = so3::log_q(&(p.q_a.inverse() * p.q_b));
+    let phi = xi.norm();
+    let axis = if phi > 0.0 {
+        xi / phi
+    } else if p.om_a.norm() > 0.0 {
+        p.om_a.normalize()
+    } else if p.om_b.norm() > 0.0 {
+        p.om_b.normalize()
+    } else {
+        Vector3::x()
+    };
+    let (sa, sb) = (p.om_a.dot(&axis), p.om_b.dot(&axis));
+    let off = (p.om_a - axis * sa).amax().max((p.om_b - axis * sb).amax()) / d;
+    if off <= tol {
+        Ok(GeodesicPath::new(p.q_a, axis, phi, sa, sb))
+    } else {
+        Err(off)
+    }
+}
+
+fn shoot(p: &Problem, d: f64, opts: &Options) -> Result<(RotationPath, Stats), Error> {
+    let s = shooting::solve(p, d, opts)?;
+    let mut st = Stats::new(SolverUsed::Shooting);
+    st.residual_evaluations = s.stats.residual_evaluations;
+    st.jacobian_evaluations = s.stats.jacobian_evaluations;
+    st.integration_steps = s.stats.steps.accepted_steps;
+    st.rejected_steps = s.stats.steps.rejected_steps;
+    st.rhs_evaluations = s.stats.steps.function_evaluations;
+    st.final_steps = s.stats.final_steps;
+    st.nodes = s.path.len();
+    Ok((RotationPath::Chebyshev(s.path), st))
+}
+
+fn collocate(p: &Problem, opts: &Options) -> Result<(RotationPath, Stats), Error> {
+    let s = collocation::solve(p, opts)?;
+    let mut st = Stats::new(SolverUsed::Collocation);
+    st.newton_iterations = s.newton_iterations;
+    st.nodes = s.path.len();
+    Ok((RotationPath::Chebyshev(s.path), st))
+}
+
+/// Plans the minimum-acceleration trajectory from `start` at `t_a` to `end` at `t_b` (s).
+///
+/// Errors: [`Error::EmptyInterval`], [`Error::NonFinite`], [`Error::NotOrthonormal`],
+/// [`Error::InvalidOption`] for bad input; [`Error::NotConverged`],
+/// [`Error::CapacityExceeded`], [`Error::Integration`] when the chosen solver (under
+/// [`Solver::Auto`]: shooting and then collocation) fails; [`Error::NonFiniteResult`] when
+/// the cost overflows (an interval too short for the requested motion).
+pub fn plan(
+    start: &BoundaryState,
+    end: &BoundaryState,
+    t_a: f64,
+    t_b: f64,
+    opts: &Options,
+) -> Result<Trajectory, Error> {
+    opts.validate()?;
+    validate_interval(t_a, t_b)?;
+    let a = validate_state(start, true, opts.orthonormality_tol)?;
+    let b = validate_state(end, false, opts.orthonormality_tol)?;
+    let d = t_b - t_a;
+    let p = Problem {
+        q_a: a.quaternion,
+        q_b: b.quaternion,
+        om_a: start.angular_velocity * d,
+        om_b: end.angular_velocity * d,
+    };
+    let (rotation, mut stats) = match opts.solver {
+        Solver::ClosedForm => match closed_form(&p, d, opts.boundary_tol) {
+            Ok(g) => (
+                RotationPath::Geodesic(g),
+                Stats::new(SolverUsed::ClosedForm),
+            ),
+            Err(off_axis) => return Err(Error::ClosedFormNotApplicable { off_axis }),
+        },
+        Solver::Shooting => shoot(&p, d, opts)?,
+        Solver::Collocation => collocate(&p, opts)?,
+        Solver::Auto => match closed_form(&p, d, opts.boundary_tol) {
+            Ok(g) => (
+                RotationPath::Geodesic(g),
+                Stats::new(SolverUsed::ClosedForm),
+            ),
+            Err(_) => match shoot(&p, d, opts) {
+                Ok(r) => r,
+                Err(_) => {
+                    let (r, mut st) = collocate(&p, opts)?;
+                    st.shooting_failed = true;
+                    (r, st)
+                }
+            },
+        },
+    };
+    let mut traj = Trajectory {
+        t_a,
+        t_b,
+        translation: translation(start, end, d),
+        rotation,
+        alpha: opts.alpha,
+        beta: opts.beta,
+        cost: Cost::default(),
+        stats,
+    };
+    traj.cost = traj.cost_until(t_b)?;
+    if !(traj.cost.rotational.is_finite() && traj.cost.translational.is_finite()) {
+        return Err(Error::NonFiniteResult { what: "cost" });
+    }
+    // Boundary residuals of the stored trajectory itself.
+    let s_a = traj.eval(t_a)?;
+    let s_b = traj.eval(t_b)?;
+    let q_end = UnitQuaternion::from_rotation_matrix(&s_b.orientation);
+    stats.orientation_residual = so3::log_q(&(b.quaternion.inverse() * q_end)).norm();
+    stats.angular_velocity_residual = (s_a.angular_velocity - start.angular_velocity)
+        .amax()
+        .max((s_b.angular_velocity - end.angular_velocity).amax());
+    if !(stats.orientation_residual.is_finite() && stats.angular_velocity_residual.is_finite()) {
+        return Err(Error::NonFiniteResult {
+            what: "boundary residual",
+        });
+    }
+    traj.stats = stats;
+    Ok(traj)
+}
