@@ -1,11 +1,13 @@
 //! Flight benchmarks: the full model over the Sec. 6.1 flight at the planning tolerances,
-//! `fly` to touchdown, Liu's closed form, and `rk45` on a generic system. The allocation
+//! `fly` to touchdown, the hybrid path of a serve through its table bounces, Liu's closed
+//! form, and `rk45` on a generic system. The allocation
 //! profiler shows that none of them touches the heap.
 //!
 //! `cargo bench -p ball-dynamics --bench flight`
 
 use std::hint::black_box;
 
+use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::liu::LiuModel;
 use ball_dynamics::{BallState, FlightOptions, Parameters, Stops, fly, propagate};
 use divan::Bencher;
@@ -50,6 +52,13 @@ fn main() {
     )
     .unwrap();
     eprintln!("oscillator, one period at rtol 1e-10: {:?}", sol.stats);
+    let path = HybridPath::new(&p, 0.0, &serve(), 1.5, &o).unwrap();
+    eprintln!(
+        "hybrid path of the serve over 1.5 s: {} bounces, {} segments, {:?}",
+        path.bounces().len(),
+        path.segment_count(),
+        path.stats()
+    );
     divan::main();
 }
 
@@ -109,4 +118,35 @@ fn rk45_oscillator_one_period(b: Bencher) {
     let opts = rk45::Options::with_tolerances(1e-10, 1e-12);
     let t_end = std::f64::consts::TAU;
     b.bench(|| rk45::integrate(&f, 0.0, black_box(Vector2::new(1.0, 0.0)), t_end, &opts).unwrap());
+}
+
+/// A serve (the `serve` ball of tests/hybrid.rs): bounces on the opponent's half, then on
+/// ours, then drops past our end.
+fn serve() -> BallState {
+    BallState::new(
+        Vector3::new(2.5, 0.7, 0.3),
+        Vector3::new(-5.0, 0.2, -1.0),
+        Vector3::new(0.0, -30.0, 10.0),
+    )
+}
+
+/// The hybrid prediction (flight, two table bounces, the off-table touchdown) of a serve
+/// over 1.5 s at `FlightOptions::planning()`.
+#[divan::bench]
+fn hybrid_path_serve_1_5_s(b: Bencher) {
+    let (p, s, o) = (Parameters::serra2016(), serve(), FlightOptions::planning());
+    b.bench(|| HybridPath::new(black_box(&p), 0.0, black_box(&s), black_box(1.5), &o).unwrap());
+}
+
+/// The same prediction rebuilt into an existing path (no initialisation or move of its
+/// fixed-capacity storage): the replanning loop's call.
+#[divan::bench]
+fn hybrid_path_serve_1_5_s_rebuild(b: Bencher) {
+    let (p, s, o) = (Parameters::serra2016(), serve(), FlightOptions::planning());
+    let mut path = HybridPath::new(&p, 0.0, &s, 1.5, &o).unwrap();
+    b.bench_local(|| {
+        path.rebuild(black_box(&p), 0.0, black_box(&s), black_box(1.5), &o)
+            .unwrap();
+        black_box(path.t_end())
+    });
 }

@@ -1,6 +1,7 @@
 //! The flight of a table-tennis ball: the full aerodynamic model of Serra et al. (2016),
-//! Liu et al. (2012)'s simplified model in closed form, the table's geometry, and flight
-//! propagation with events on the [`rk45`] integrator.
+//! Liu et al. (2012)'s simplified model in closed form, the table's geometry, flight
+//! propagation with events on the [`rk45`] integrator, the table bounce, and the hybrid
+//! forward prediction of an incoming ball through its bounces up to the horizon or the net.
 //!
 //! # The full model, eqs. (1a)-(3) of the seed paper
 //!
@@ -21,6 +22,22 @@
 //! Each horizontal component decays as `v̇ = −c_d |v| v`, the vertical one falls freely,
 //! which integrates in closed form ([`liu`]).
 //!
+//! # Table bounce and the hybrid path
+//!
+//! Not in the seed paper; fixed by `../shared/reference/parameters.md` ("Table bounce").
+//! With the contact point's slip `v_s = (v_x − r ω_y, v_y + r ω_x)`,
+//! `α = min(2/5, μ (1 + e_t) |v_z| / |v_s|)` (2/5 when `v_s = 0`), the bounce is
+//!
+//! ```text
+//! v_x+ = v_x − α v_sx    v_y+ = v_y − α v_sy    v_z+ = −e_t v_z
+//! ω_x+ = ω_x − (3α/(2r)) v_sy    ω_y+ = ω_y + (3α/(2r)) v_sx    ω_z+ = ω_z
+//! ```
+//!
+//! ([`bounce`]; 3α/(2r) is the thin-shell inertia (2/3) m r²). [`hybrid::HybridPath`]
+//! flies the full model between touchdowns on `z = r`, bounces over the table footprint only
+//! (off it the ball flies on below table height), and ends at the horizon, at the net (plane
+//! `x = 1.37`) or after [`hybrid::MAX_BOUNCES`] bounces; forward only.
+//!
 //! # Frame and units
 //!
 //! SI units; the paper's world frame: table top `z = 0`, `x` along the table from our end
@@ -28,6 +45,32 @@
 //! ([`table`]). The ball state is its centre's position and velocity and its spin.
 //!
 //! This crate knows nothing of paddles or solvers.
+//!
+//! # Example: an incoming ball through its bounces
+//!
+//! ```
+//! use ball_dynamics::hybrid::{Half, HybridPath, PathEnd};
+//! use ball_dynamics::{BallState, FlightOptions, Parameters};
+//! use nalgebra::Vector3;
+//!
+//! // Over the opponent's half, coming towards us with backspin and sidespin.
+//! let ball = BallState::new(
+//!     Vector3::new(2.5, 0.7, 0.3),     // m
+//!     Vector3::new(-5.0, 0.2, -1.0),   // m/s
+//!     Vector3::new(0.0, -30.0, 10.0),  // rad/s
+//! );
+//! let params = Parameters::serra2016();
+//! let path = HybridPath::new(&params, 0.0, &ball, 1.5, &FlightOptions::planning())?;
+//! let halves: Vec<Half> = path.bounces().iter().map(|b| b.half).collect();
+//! assert_eq!(halves, [Half::Opponent, Half::Ours]);
+//! assert_eq!(path.end(), PathEnd::Horizon);
+//! // It then drops past our end, where there is no table.
+//! assert_eq!(path.off_table_touchdowns().len(), 1);
+//! // Where it crosses the plane x = -0.2 m (towards us), with the spin it has there.
+//! let (t, at) = path.first_plane_crossing(-0.2, rk45::Direction::Falling).unwrap();
+//! assert!(t > path.bounces()[1].t && at.spin == path.bounces()[1].after.spin);
+//! # Ok::<(), ball_dynamics::Error>(())
+//! ```
 //!
 //! # Example
 //!
@@ -56,7 +99,9 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod bounce;
 pub mod flight;
+pub mod hybrid;
 pub mod liu;
 pub mod model;
 pub mod params;
@@ -102,6 +147,34 @@ pub enum Error {
     LiuSingular {
         /// What went out of range.
         reason: &'static str,
+    },
+    /// A hybrid path was started with the ball's centre below the contact height `z = r` over
+    /// the table footprint: the ball would be inside the table top.
+    #[error(
+        "ball centre at z = {z} m is below the contact height r = {r} m over the table footprint (inside the table top by {} m)",
+        r - z
+    )]
+    BallInsideTable {
+        /// The centre's height, m.
+        z: f64,
+        /// The contact height (the ball radius above the table top), m.
+        r: f64,
+    },
+    /// The table bounce was given a ball moving away from the table.
+    #[error("table bounce needs a ball moving into the table (v_z <= 0), got v_z = {v_z} m/s")]
+    NotApproachingTable {
+        /// The ball's vertical velocity, m/s.
+        v_z: f64,
+    },
+    /// A hybrid path's fixed-capacity storage is full.
+    #[error("hybrid path holds at most {capacity} {what}; full at t = {t} s")]
+    PathCapacity {
+        /// What ran out (dense segments, off-table touchdowns).
+        what: &'static str,
+        /// The capacity.
+        capacity: usize,
+        /// Where the path stood, s.
+        t: f64,
     },
     /// The integrator failed.
     #[error("flight integration failed: {0}")]

@@ -1,0 +1,232 @@
+//! Ball–paddle geometry: the distance between the ball and the paddle disc, and the check
+//! that the planned stroke does not meet the incoming ball early.
+
+use ball_dynamics::{BallState, FlightOptions, FullModel};
+use nalgebra::Vector3;
+use rk45::{DenseSegment, Stepper};
+
+use crate::Error;
+use crate::params::PlannerParameters;
+use crate::stroke::{PaddleMotion, PaddlePose};
+
+/// Segments a [`BallPath`] can hold. A planning-tolerance flight takes a few steps per
+/// 0.1 s, so this covers seconds of flight.
+pub const BALL_PATH_CAPACITY: usize = 256;
+
+/// The ball's dense flight over an interval, in fixed-capacity storage.
+#[derive(Debug, Clone)]
+pub struct BallPath {
+    segs: [DenseSegment<6>; BALL_PATH_CAPACITY],
+    len: usize,
+    spin: Vector3<f64>,
+}
+
+impl BallPath {
+    /// Flies `state` (at time `t0`) to `t1` ≥ `t0` and keeps the dense output.
+    pub fn new(
+        params: &ball_dynamics::Parameters,
+        t0: f64,
+        state: &BallState,
+        t1: f64,
+        opts: &FlightOptions,
+    ) -> Result<Self, Error> {
+        state.validate()?;
+        let model = FullModel {
+            params: *params,
+            spin: state.spin,
+        };
+        let y0 = state.to_vector();
+        let mut st = Stepper::new(&model, t0, y0, t1, &opts.integrator)?;
+        let empty = DenseSegment::<6>::constant(t0, y0);
+        let mut path = Self {
+            segs: [empty; BALL_PATH_CAPACITY],
+            len: 0,
+            spin: state.spin,
+        };
+        while !st.is_done() {
+            let seg = st.step()?;
+            if path.len == BALL_PATH_CAPACITY {
+                return Err(Error::Capacity {
+                    what: "ball path segments",
+                    capacity: BALL_PATH_CAPACITY,
+                });
+            }
+            path.segs[path.len] = seg;
+            path.len += 1;
+        }
+        if path.len == 0 {
+            path.len = 1; // t0 == t1: the constant segment.
+        }
+        Ok(path)
+    }
+
+    /// Start of the path, s.
+    pub fn t0(&self) -> f64 {
+        self.segs[0].t0
+    }
+
+    /// End of the path, s.
+    pub fn t1(&self) -> f64 {
+        self.segs[self.len - 1].t1()
+    }
+
+    /// The ball's state at `t` (clamped to the path's interval).
+    pub fn eval(&self, t: f64) -> BallState {
+        let segs = &self.segs[..self.len];
+        let t = t.clamp(self.t0(), self.t1());
+        // The first segment whose end is at or after t.
+        let i = segs.partition_point(|s| s.t1() < t).min(segs.len() - 1);
+        BallState::from_vector(&segs[i].eval(t), self.spin)
+    }
+}
+
+/// Distance from a ball centre `c` to the paddle disc (a flat disc of radius `radius` at
+/// the paddle's centre, normal n), m; and the signed normal offset n·(c − p_P).
+pub fn distance_to_disc(pose: &PaddlePose, radius: f64, c: &Vector3<f64>) -> (f64, f64) {
+    let n = pose.normal();
+    let rel = c - pose.position;
+    let d = n.dot(&rel);
+    let rho = (rel - n * d).norm();
+    let dist = if rho <= radius {
+        d.abs()
+    } else {
+        d.hypot(rho - radius)
+    };
+    (dist, d)
+}
+
+/// The closest approach of the incoming ball to the paddle over the optimal arc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Smallest gap between the ball's surface and the disc, m (≤ 0: contact).
+    pub clearance: f64,
+    /// When, s.
+    pub time: f64,
+}
+
+/// Sample spacing of the early-contact check, s (the "≤ 1 ms").
+pub const CONTACT_CHECK_STEP: f64 = 1e-3;
+/// Local minima of the gap closer than this are refined, m. A ball moving at 10 m/s
+/// relative to the paddle covers 1 cm between samples, so a true contact between two
+/// samples leaves a sampled gap under that.
+const REFINE_BELOW: f64 = 0.02;
+
+/// Smallest gap between the incoming ball and the paddle disc over the optimal arc
+/// [max(0, t_ball), t_i − ε]: sampled every [`CONTACT_CHECK_STEP`], each close local
+/// minimum refined by golden-section search to 1e-7 s. Contact during the final
+/// constant-velocity approach (t_i − ε, t_i] is the planned impact and is not checked here.
+pub fn early_contact_clearance(
+    params: &PlannerParameters,
+    ball_start: &(f64, BallState),
+    motion: &PaddleMotion,
+) -> Result<Clearance, Error> {
+    let (tb0, s0) = ball_start;
+    let t_lo = tb0.max(motion.trajectory.t_a());
+    let t_hi = motion.arc_end();
+    let path = BallPath::new(
+        &params.ball,
+        *tb0,
+        s0,
+        t_hi.max(*tb0),
+        &FlightOptions::planning(),
+    )?;
+    let gap = |t: f64| -> Result<f64, Error> {
+        let pose = motion.eval(t)?;
+        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &path.eval(t).position);
+        Ok(dist - params.ball.r)
+    };
+    if t_hi <= t_lo {
+        return Ok(Clearance {
+            clearance: f64::INFINITY,
+            time: t_hi,
+        });
+    }
+    let n = ((t_hi - t_lo) / CONTACT_CHECK_STEP).ceil().max(1.0) as usize;
+    let dt = (t_hi - t_lo) / n as f64;
+    let mut best = Clearance {
+        clearance: f64::INFINITY,
+        time: t_lo,
+    };
+    let (mut g_prev2, mut g_prev) = (f64::INFINITY, gap(t_lo)?);
+    let mut first_contact: Option<f64> = if g_prev <= 0.0 { Some(t_lo) } else { None };
+    best = Clearance {
+        clearance: g_prev,
+        time: t_lo,
+    }
+    .min(best);
+    for k in 1..=n {
+        let t = t_lo + dt * k as f64;
+        let g = gap(t)?;
+        if g <= 0.0 && first_contact.is_none() {
+            first_contact = Some(t);
+        }
+        best = Clearance {
+            clearance: g,
+            time: t,
+        }
+        .min(best);
+        // A local minimum at the previous sample: refine it.
+        if k >= 2 && g_prev <= g && g_prev <= g_prev2 && g_prev < REFINE_BELOW {
+            let (tm, gm) = golden_min(&gap, t - 2.0 * dt, t)?;
+            best = Clearance {
+                clearance: gm,
+                time: tm,
+            }
+            .min(best);
+            if gm <= 0.0 && first_contact.is_none() {
+                first_contact = Some(tm);
+            }
+        }
+        g_prev2 = g_prev;
+        g_prev = g;
+    }
+    if let Some(t) = first_contact {
+        return Ok(Clearance {
+            clearance: best.clearance.min(0.0),
+            time: t,
+        });
+    }
+    Ok(best)
+}
+
+impl Clearance {
+    fn min(self, other: Self) -> Self {
+        if self.clearance < other.clearance {
+            self
+        } else {
+            other
+        }
+    }
+}
+
+/// Golden-section minimisation of `f` on [a, b] to 1e-7 (units of t), bounded iterations.
+fn golden_min(
+    f: &impl Fn(f64) -> Result<f64, Error>,
+    mut a: f64,
+    mut b: f64,
+) -> Result<(f64, f64), Error> {
+    const INV_PHI: f64 = 0.618_033_988_749_894_8; // (√5 − 1) / 2
+    let mut c = b - INV_PHI * (b - a);
+    let mut d = a + INV_PHI * (b - a);
+    let (mut fc, mut fd) = (f(c)?, f(d)?);
+    // Each iteration shrinks the bracket by 0.618: 60 take 2 ms to below 1e-14 s.
+    for _ in 0..60 {
+        if (b - a).abs() < 1e-7 {
+            break;
+        }
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - INV_PHI * (b - a);
+            fc = f(c)?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + INV_PHI * (b - a);
+            fd = f(d)?;
+        }
+    }
+    Ok(if fc < fd { (c, fc) } else { (d, fd) })
+}

@@ -1,0 +1,55 @@
+//! The planner's errors: its own, and each layer's lifted with `#[from]`.
+
+/// Everything that can go wrong between a scenario and a plan or a simulation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The scenario text is not valid JSON/TOML of the scenario's shape (the message names
+    /// the field, line and column).
+    #[error("scenario: {0}")]
+    Parse(String),
+    /// A field has a value out of range.
+    #[error("{field}: {reason}")]
+    InvalidField {
+        /// The field's path in the scenario, e.g. `impact.time`.
+        field: &'static str,
+        /// What is wrong and by how much.
+        reason: String,
+    },
+    /// The paddle, following the plan, would meet the incoming ball before the impact.
+    #[error(
+        "early contact: the paddle would meet the incoming ball at t = {time:.4} s, \
+         {lead:.4} s before the planned impact (penetration {penetration:.2e} m)"
+    )]
+    EarlyContact {
+        /// When the ball first touches the paddle disc, s.
+        time: f64,
+        /// How long before the planned impact, s.
+        lead: f64,
+        /// How deep the ball would overlap the disc at its worst sample, m.
+        penetration: f64,
+    },
+    /// A fixed-capacity buffer of the planner is too small for this request.
+    #[error("capacity exceeded: {what} needs more than {capacity} entries")]
+    Capacity {
+        /// Which buffer.
+        what: &'static str,
+        /// Its capacity.
+        capacity: usize,
+    },
+    /// The ball's flight model failed (invalid parameters or state, integration failure).
+    #[error("ball flight: {0}")]
+    Ball(#[from] ball_dynamics::Error),
+    /// The forward or backward aerodynamic solution failed.
+    #[error("aerodynamic solution: {0}")]
+    Aero(#[from] aero_solve::Error),
+    /// No paddle realises the wanted rebound.
+    #[error("reset map: {0}")]
+    Reset(#[from] reset_map::Error),
+    /// The paddle trajectory could not be planned.
+    #[error("paddle trajectory: {0}")]
+    Trajectory(#[from] se3_geodesic::Error),
+    /// The integrator failed.
+    #[error("integration: {0}")]
+    Integration(#[from] rk45::Error),
+}

@@ -1,0 +1,70 @@
+//! Thin adapters over the aerodynamic layer, so the composition in `planner` reads as the
+//! paper's Figure 2.
+
+use ball_dynamics::BallState;
+use nalgebra::Vector3;
+
+use crate::Error;
+use crate::params::PlannerParameters;
+
+/// Eq. (7) on a track: the fitted state at the last measurement, and the state at t_i.
+pub(crate) fn forward_track(
+    params: &ball_dynamics::Parameters,
+    points: &[aero_solve::Measurement],
+    spin: Vector3<f64>,
+    sigmas: (f64, f64),
+    t_i: f64,
+) -> Result<((f64, BallState), BallState), Error> {
+    let pred = aero_solve::forward(params, points, &spin, t_i, &track_options(sigmas))?;
+    Ok(((pred.fit.time, pred.fit.state), pred.state))
+}
+
+/// The track fit's options for measurement noise (m, m/s).
+pub(crate) fn track_options(sigmas: (f64, f64)) -> aero_solve::TrackOptions {
+    aero_solve::TrackOptions::new(sigmas.0, sigmas.1)
+}
+
+fn request(
+    impact: &BallState,
+    target: &Vector3<f64>,
+    flight_time: f64,
+    spin_yz: (f64, f64),
+) -> aero_solve::BackwardRequest {
+    aero_solve::BackwardRequest {
+        impact_position: impact.position,
+        velocity_before: impact.velocity,
+        spin_before: impact.spin,
+        target: *target,
+        flight_time,
+        spin_after_y: spin_yz.0,
+        spin_after_z: spin_yz.1,
+    }
+}
+
+/// Eq. (8) in the full model: v⁺ and ω⁺.
+pub(crate) fn backward_full(
+    p: &PlannerParameters,
+    impact: &BallState,
+    target: &Vector3<f64>,
+    flight_time: f64,
+    spin_yz: (f64, f64),
+) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
+    let sol = aero_solve::backward(
+        &p.ball,
+        &request(impact, target, flight_time, spin_yz),
+        &aero_solve::BackwardOptions::default(),
+    )?;
+    Ok((sol.velocity_after, sol.spin_after))
+}
+
+/// Liu et al. (2012): v⁺ from the closed form of model (6).
+pub(crate) fn backward_liu(
+    p: &PlannerParameters,
+    impact: &BallState,
+    target: &Vector3<f64>,
+    flight_time: f64,
+    spin_yz: (f64, f64),
+) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
+    let sol = aero_solve::liu_backward(&p.ball, &request(impact, target, flight_time, spin_yz))?;
+    Ok((sol.velocity_after, sol.spin_after))
+}

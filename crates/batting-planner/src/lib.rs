@@ -1,0 +1,36 @@
+//! The stroke planner of Serra et al. (2016), composed from its layers (the paper's
+//! Figure 2):
+//!
+//! 1. forward solution, eq. (7): the incoming ball's state at the impact time t_i
+//!    (`ball-dynamics`, or the track fit of `aero-solve`);
+//! 2. backward solution, eq. (8): the post-impact velocity v⁺ that reaches the target after
+//!    the flight time T, with the post-impact spin it implies (`aero-solve`), or Liu et al.
+//!    (2012)'s closed form (the `"liu"` method);
+//! 3. reset-map inverse, eqs. (9)-(10): the paddle's orientation and velocity at the impact
+//!    (`reset-map`);
+//! 4. the paddle's minimum-acceleration trajectory on SE(3), eqs. (12)-(16), over
+//!    [0, t_i − ε], then the stroke timing of Sec. 6.3 (`se3-geodesic`, [`stroke`]).
+//!
+//! The plan checks itself (its predicted return in the full model, and no early contact of
+//! the paddle with the incoming ball), and [`simulate`] flies the ball against the commanded
+//! paddle motion to measure what the paper's tables measure.
+//!
+//! Scenario and output types ([`scenario`], [`output`]) are a public interface: SI units,
+//! the paper's world frame, the paddle's angular velocity in its body frame.
+#![deny(missing_docs)]
+
+pub mod contact;
+mod error;
+mod layers;
+pub mod output;
+pub mod params;
+pub mod planner;
+pub mod scenario;
+pub mod simulate;
+pub mod stroke;
+
+pub use error::Error;
+pub use params::PlannerParameters;
+pub use planner::{Plan, plan};
+pub use scenario::{PlanRequest, Scenario};
+pub use simulate::{SimulationReport, simulate};

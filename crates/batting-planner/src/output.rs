@@ -1,0 +1,383 @@
+//! The JSON outputs (a public interface: fields are only ever added, never renamed).
+//! Times are on the scenario's clock (t = 0 at the ball state, or the track's clock);
+//! matrices are arrays of rows; units SI.
+
+use nalgebra::{Rotation3, Vector3};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+use crate::planner::Plan;
+use crate::simulate::{Outcome, SimulationReport};
+
+/// The version of every output format.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Number of samples of the optimal arc in `trajectory.samples` (both ends included).
+pub const TRAJECTORY_SAMPLES: usize = 101;
+/// Default rate of `command.samples`, Hz.
+pub const DEFAULT_COMMAND_RATE_HZ: f64 = 1000.0;
+/// The commanded motion runs until this long after t_i + δ, s.
+pub const COMMAND_TAIL: f64 = 0.1;
+
+fn v3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn rows(r: &Rotation3<f64>) -> [[f64; 3]; 3] {
+    let m = r.matrix();
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
+}
+
+/// `plan --json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PlanOutput {
+    /// Output format version (1).
+    pub format_version: u32,
+    /// Which clock the times are on: `"scenario"` (t = 0 at the scenario's ball state).
+    pub clock: String,
+    /// The ball at the impact.
+    pub impact: ImpactOut,
+    /// The paddle at the impact.
+    pub paddle: PaddleOut,
+    /// The optimal arc.
+    pub trajectory: TrajectoryOut,
+    /// The whole commanded motion.
+    pub command: CommandOut,
+    /// The plan's predictions of itself.
+    pub checks: ChecksOut,
+    /// Wall-clock time of each stage, µs (absent with `--no-timing`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing_us: Option<TimingOut>,
+}
+
+/// The ball at the impact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ImpactOut {
+    /// t_i, s.
+    pub time: f64,
+    /// p_B^i, m.
+    pub ball_position: [f64; 3],
+    /// v⁻, m/s.
+    pub ball_velocity_before: [f64; 3],
+    /// ω⁻, rad/s.
+    pub ball_spin_before: [f64; 3],
+    /// v⁺, m/s.
+    pub ball_velocity_after: [f64; 3],
+    /// ω⁺, rad/s.
+    pub ball_spin_after: [f64; 3],
+}
+
+/// The paddle at t_i.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PaddleOut {
+    /// p_P^i, m.
+    pub position: [f64; 3],
+    /// R_P^i, rows.
+    pub orientation: [[f64; 3]; 3],
+    /// v_P^i, m/s.
+    pub velocity: [f64; 3],
+}
+
+/// The optimal arc over [start_time, end_time] = [0, t_i − ε].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TrajectoryOut {
+    /// s.
+    pub start_time: f64,
+    /// s.
+    pub end_time: f64,
+    /// Which BVP solver produced it: `"closed-form"`, `"shooting"` or `"collocation"`.
+    pub solver: String,
+    /// Unweighted cost parts.
+    pub cost: CostOut,
+    /// The Euler-angle baseline's cost (Sec. 6.3), where its boundary conditions are
+    /// representable; else null.
+    pub euler_baseline_cost: Option<RotationalCostOut>,
+    /// Evenly spaced samples, both ends included.
+    pub samples: Vec<TrajectorySample>,
+}
+
+/// Cost parts of J, eq. (12).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CostOut {
+    /// ∫|ω̇|² dt, rad²/s³.
+    pub rotational: f64,
+    /// ∫|p̈|² dt, m²/s³.
+    pub translational: f64,
+}
+
+/// A rotational cost.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct RotationalCostOut {
+    /// ∫|ω̇|² dt, rad²/s³.
+    pub rotational: f64,
+}
+
+/// One sample of the arc.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TrajectorySample {
+    /// s.
+    pub t: f64,
+    /// m.
+    pub position: [f64; 3],
+    /// Rows.
+    pub orientation: [[f64; 3]; 3],
+    /// World-frame ṗ, m/s.
+    pub velocity: [f64; 3],
+    /// Body-frame ω (eq. 1d), rad/s.
+    pub angular_velocity: [f64; 3],
+}
+
+/// The commanded motion a robot controller would track.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CommandOut {
+    /// Hz.
+    pub rate_hz: f64,
+    /// From 0 to t_i + δ + 0.1 s.
+    pub samples: Vec<CommandSample>,
+}
+
+/// One commanded state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CommandSample {
+    /// s.
+    pub t: f64,
+    /// m.
+    pub position: [f64; 3],
+    /// World frame, m/s.
+    pub velocity: [f64; 3],
+    /// World frame, m/s².
+    pub acceleration: [f64; 3],
+    /// Rows.
+    pub orientation: [[f64; 3]; 3],
+    /// Body frame, rad/s.
+    pub angular_velocity: [f64; 3],
+    /// Body frame, rad/s².
+    pub angular_acceleration: [f64; 3],
+}
+
+/// The plan's predictions of itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ChecksOut {
+    /// Where the returned ball's centre comes down to the target height, m.
+    pub landing_position: [f64; 3],
+    /// When, s.
+    pub landing_time: f64,
+    /// Ball bottom over the net top at x = 1.37 m, m (null: never crosses).
+    pub net_clearance: Option<f64>,
+    /// Whether it lands on the opponent's half.
+    pub lands_on_opponent_court: bool,
+    /// Closest approach of the incoming ball's surface to the paddle disc over the arc, m
+    /// (null when the ball's known flight starts after the arc ends).
+    pub early_contact_clearance: Option<f64>,
+}
+
+/// Stage times, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TimingOut {
+    /// Forward solution.
+    pub forward: f64,
+    /// Backward solution.
+    pub backward: f64,
+    /// Reset-map inverse.
+    pub reset_inverse: f64,
+    /// Trajectory BVP.
+    pub trajectory: f64,
+    /// Whole plan.
+    pub total: f64,
+}
+
+/// How to render a plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputOptions {
+    /// Command sample rate, Hz (> 0).
+    pub command_rate_hz: f64,
+    /// Whether to include `timing_us`.
+    pub timing: bool,
+}
+
+impl Default for OutputOptions {
+    fn default() -> Self {
+        Self {
+            command_rate_hz: DEFAULT_COMMAND_RATE_HZ,
+            timing: true,
+        }
+    }
+}
+
+impl PlanOutput {
+    /// Renders a plan (allocates: output formatting is outside the planning path).
+    pub fn new(plan: &Plan, opts: &OutputOptions) -> Result<Self, Error> {
+        if !(opts.command_rate_hz.is_finite()
+            && opts.command_rate_hz > 0.0
+            && opts.command_rate_hz <= 1e6)
+        {
+            return Err(Error::InvalidField {
+                field: "rate",
+                reason: format!("{} Hz must lie in (0, 1e6]", opts.command_rate_hz),
+            });
+        }
+        let traj = &plan.motion.trajectory;
+        let (ta, tb) = (traj.t_a(), traj.t_b());
+        let mut samples = Vec::with_capacity(TRAJECTORY_SAMPLES);
+        for k in 0..TRAJECTORY_SAMPLES {
+            let t = if k + 1 == TRAJECTORY_SAMPLES {
+                tb
+            } else {
+                ta + (tb - ta) * k as f64 / (TRAJECTORY_SAMPLES - 1) as f64
+            };
+            let s = traj.eval(t)?;
+            samples.push(TrajectorySample {
+                t,
+                position: v3(&s.position),
+                orientation: rows(&s.orientation),
+                velocity: v3(&s.velocity),
+                angular_velocity: v3(&s.angular_velocity),
+            });
+        }
+        let t_end = plan.impact.time + plan.motion.delta + COMMAND_TAIL;
+        let dt = 1.0 / opts.command_rate_hz;
+        let n = (t_end / dt).floor() as usize;
+        let mut cmd = Vec::with_capacity(n + 2);
+        for k in 0..=n {
+            let t = k as f64 * dt;
+            let s = plan.motion.eval(t)?;
+            cmd.push(CommandSample {
+                t,
+                position: v3(&s.position),
+                velocity: v3(&s.velocity),
+                acceleration: v3(&s.acceleration),
+                orientation: rows(&s.orientation),
+                angular_velocity: v3(&s.angular_velocity),
+                angular_acceleration: v3(&s.angular_acceleration),
+            });
+        }
+        let cost = traj.cost();
+        let start = traj.eval(ta)?;
+        let end = traj.eval(tb)?;
+        let euler = se3_geodesic::euler_baseline(&boundary(&start), &boundary(&end), ta, tb)
+            .ok()
+            .map(|e| RotationalCostOut {
+                rotational: e.cost().rotational,
+            });
+        let c = &plan.checks;
+        let i = &plan.impact;
+        let out = Self {
+            format_version: FORMAT_VERSION,
+            clock: "scenario".into(),
+            impact: ImpactOut {
+                time: i.time,
+                ball_position: v3(&i.ball_position),
+                ball_velocity_before: v3(&i.ball_velocity_before),
+                ball_spin_before: v3(&i.ball_spin_before),
+                ball_velocity_after: v3(&i.ball_velocity_after),
+                ball_spin_after: v3(&i.ball_spin_after),
+            },
+            paddle: PaddleOut {
+                position: v3(&plan.paddle.position),
+                orientation: rows(&plan.paddle.orientation),
+                velocity: v3(&plan.paddle.velocity),
+            },
+            trajectory: TrajectoryOut {
+                start_time: ta,
+                end_time: tb,
+                solver: match traj.solver() {
+                    se3_geodesic::SolverUsed::ClosedForm => "closed-form",
+                    se3_geodesic::SolverUsed::Shooting => "shooting",
+                    se3_geodesic::SolverUsed::Collocation => "collocation",
+                }
+                .into(),
+                cost: CostOut {
+                    rotational: cost.rotational,
+                    translational: cost.translational,
+                },
+                euler_baseline_cost: euler,
+                samples,
+            },
+            command: CommandOut {
+                rate_hz: opts.command_rate_hz,
+                samples: cmd,
+            },
+            checks: ChecksOut {
+                landing_position: v3(&c.landing_position),
+                landing_time: c.landing_time,
+                net_clearance: c.net_clearance,
+                lands_on_opponent_court: c.lands_on_opponent_court,
+                early_contact_clearance: c
+                    .early_contact_clearance
+                    .is_finite()
+                    .then_some(c.early_contact_clearance),
+            },
+            timing_us: opts.timing.then_some(TimingOut {
+                forward: plan.timing.forward,
+                backward: plan.timing.backward,
+                reset_inverse: plan.timing.reset_inverse,
+                trajectory: plan.timing.trajectory,
+                total: plan.timing.total,
+            }),
+        };
+        Ok(out)
+    }
+}
+
+fn boundary(s: &se3_geodesic::Sample) -> se3_geodesic::BoundaryState {
+    se3_geodesic::BoundaryState {
+        position: s.position,
+        velocity: s.velocity,
+        orientation: s.orientation,
+        angular_velocity: s.angular_velocity,
+    }
+}
+
+/// `simulate --json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct SimulationOutput {
+    /// Output format version (1).
+    pub format_version: u32,
+    /// `"returned"` or `"miss"`.
+    pub outcome: String,
+    /// Δt_i = planned − actual impact time, s (null on a miss).
+    pub impact_time_error: Option<f64>,
+    /// Δp_i, m.
+    pub impact_position_error: Option<f64>,
+    /// Δt_d = wanted − actual landing time, s.
+    pub landing_time_error: Option<f64>,
+    /// Δp_d, m.
+    pub landing_position_error: Option<f64>,
+    /// Whether the ball cleared the net.
+    pub cleared_net: bool,
+    /// Whether it landed on the opponent's court.
+    pub landed_on_opponent_court: bool,
+    /// Actual contact time, s (scenario clock).
+    pub contact_time: Option<f64>,
+    /// Actual landing time, s, and point, m.
+    pub landing_time: Option<f64>,
+    /// Actual landing point, m.
+    pub landing_position: Option<[f64; 3]>,
+}
+
+impl SimulationOutput {
+    /// Renders a report.
+    pub fn new(r: &SimulationReport) -> Self {
+        Self {
+            format_version: FORMAT_VERSION,
+            outcome: match r.outcome {
+                Outcome::Returned => "returned".into(),
+                Outcome::Miss => "miss".into(),
+            },
+            impact_time_error: r.impact_time_error,
+            impact_position_error: r.impact_position_error,
+            landing_time_error: r.landing_time_error,
+            landing_position_error: r.landing_position_error,
+            cleared_net: r.cleared_net,
+            landed_on_opponent_court: r.landed_on_opponent_court,
+            contact_time: r.contact.map(|c| c.time),
+            landing_time: r.landing.map(|l| l.0),
+            landing_position: r.landing.map(|l| v3(&l.1)),
+        }
+    }
+}

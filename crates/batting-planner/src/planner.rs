@@ -1,0 +1,282 @@
+//! The composition of the seed paper's Figure 2: forward solution → backward solution →
+//! reset-map inverse → paddle trajectory, and the plan's own checks.
+
+use std::time::Instant;
+
+use ball_dynamics::{BallState, FlightOptions, StopReason, Stops, table};
+use nalgebra::{Rotation3, Vector3};
+use rk45::Direction;
+
+use crate::scenario::{BallSource, ContactModel, Method, PlanRequest};
+use crate::stroke::PaddleMotion;
+use crate::{Error, layers};
+
+/// The ball at the impact, before and after.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpactPlan {
+    /// Planned impact time t_i, s.
+    pub time: f64,
+    /// Ball centre at t_i, p_B^i, m.
+    pub ball_position: Vector3<f64>,
+    /// Ball velocity just before, v⁻, m/s.
+    pub ball_velocity_before: Vector3<f64>,
+    /// Ball spin before, ω⁻, rad/s.
+    pub ball_spin_before: Vector3<f64>,
+    /// Ball velocity just after, v⁺, m/s.
+    pub ball_velocity_after: Vector3<f64>,
+    /// Ball spin after, ω⁺, rad/s.
+    pub ball_spin_after: Vector3<f64>,
+}
+
+/// The paddle at the impact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaddleAtImpact {
+    /// Paddle centre p_P^i, m.
+    pub position: Vector3<f64>,
+    /// Orientation R_P^i = R_Y(θ) R_X(φ).
+    pub orientation: Rotation3<f64>,
+    /// Velocity v_P^i, m/s.
+    pub velocity: Vector3<f64>,
+}
+
+/// What the plan predicts of its own return, in the full model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanChecks {
+    /// Where the ball centre comes down to the target's height, m.
+    pub landing_position: Vector3<f64>,
+    /// When, on the scenario's clock, s.
+    pub landing_time: f64,
+    /// Height of the ball's bottom over the net top as it crosses x = 1.37 m, m (negative:
+    /// it hits the net); `None` if it never crosses the net plane.
+    pub net_clearance: Option<f64>,
+    /// Whether the landing point lies on the opponent's half of the table.
+    pub lands_on_opponent_court: bool,
+    /// Smallest distance between the incoming ball's surface and the paddle disc over the
+    /// optimal arc [0, t_i − ε], m (positive: no early contact).
+    pub early_contact_clearance: f64,
+}
+
+/// Wall-clock time of each stage, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StageTimes {
+    /// Forward solution (impact-state prediction).
+    pub forward: f64,
+    /// Backward solution (post-impact velocity).
+    pub backward: f64,
+    /// Reset-map inverse.
+    pub reset_inverse: f64,
+    /// Paddle trajectory (BVP).
+    pub trajectory: f64,
+    /// The whole plan, checks included.
+    pub total: f64,
+}
+
+/// A plan: the impact, the paddle's state there, and its commanded motion.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The ball at the impact.
+    pub impact: ImpactPlan,
+    /// The paddle at the impact.
+    pub paddle: PaddleAtImpact,
+    /// The whole commanded paddle motion.
+    pub motion: PaddleMotion,
+    /// The plan's predictions of itself.
+    pub checks: PlanChecks,
+    /// Stage times, µs.
+    pub timing: StageTimes,
+    /// The incoming ball's state at the start of its known flight (t = 0 for a state,
+    /// the last measurement's time for a track).
+    pub ball_start: (f64, BallState),
+}
+
+fn micros(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e6
+}
+
+/// Plans a stroke. Allocates nothing on the heap.
+pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
+    let t_start = Instant::now();
+    let p = &req.params;
+    let opts = FlightOptions::planning();
+    let t_i = req.impact_time;
+
+    // Forward solution, eq. (7): the ball's state at the impact.
+    let t0 = Instant::now();
+    let (ball_start, impact_state) = match &req.ball {
+        BallSource::State(s) => {
+            let (at_impact, _) = ball_dynamics::propagate(&p.ball, s, t_i, &opts)?;
+            ((0.0, *s), at_impact)
+        }
+        BallSource::Track {
+            points,
+            spin,
+            sigmas,
+        } => layers::forward_track(&p.ball, points, *spin, *sigmas, t_i)?,
+    };
+    let forward_us = micros(t0);
+
+    // Backward solution, eq. (8): the post-impact velocity (and the spin it implies).
+    let t0 = Instant::now();
+    let (v_after, _spin_after) = match req.method {
+        Method::Full => layers::backward_full(
+            p,
+            &impact_state,
+            &req.target,
+            req.flight_time,
+            req.spin_after_yz,
+        )?,
+        Method::Liu => layers::backward_liu(
+            p,
+            &impact_state,
+            &req.target,
+            req.flight_time,
+            req.spin_after_yz,
+        )?,
+    };
+    let backward_us = micros(t0);
+
+    // Reset-map inverse, eqs. (9)-(10).
+    let t0 = Instant::now();
+    let paddle = reset_map::inverse(
+        &p.paddle,
+        &reset_map::InverseRequest {
+            velocity_before: impact_state.velocity,
+            spin_before: impact_state.spin,
+            velocity_after: v_after,
+            spin_after_y: req.spin_after_yz.0,
+            spin_after_z: req.spin_after_yz.1,
+        },
+    )?;
+    let reset_us = micros(t0);
+    let n = paddle.normal.into_inner();
+    let impact_position = match req.contact {
+        // The paddle plane touches the ball's surface at t_i.
+        ContactModel::RadiusAware => impact_state.position - n * p.ball.r,
+        ContactModel::Paper => impact_state.position,
+    };
+
+    // Trajectory, eqs. (12)-(16), over [0, t_i − ε] (Sec. 6.3).
+    let t0 = Instant::now();
+    let t_b = t_i - p.epsilon;
+    let start = se3_geodesic::BoundaryState {
+        position: req.paddle.position,
+        velocity: req.paddle.velocity,
+        orientation: req.paddle.orientation,
+        angular_velocity: req.paddle.angular_velocity,
+    };
+    let end = se3_geodesic::BoundaryState {
+        position: impact_position - paddle.velocity * p.epsilon,
+        velocity: paddle.velocity,
+        orientation: paddle.orientation,
+        angular_velocity: Vector3::zeros(),
+    };
+    let trajectory = se3_geodesic::plan(&start, &end, 0.0, t_b, &se3_geodesic::Options::default())?;
+    let trajectory_us = micros(t0);
+
+    let motion = PaddleMotion {
+        trajectory,
+        impact_time: t_i,
+        impact_position,
+        impact_velocity: paddle.velocity,
+        impact_orientation: paddle.orientation,
+        delta: p.delta,
+        decay_rate: p.paddle_decay_rate,
+    };
+
+    let impact = ImpactPlan {
+        time: t_i,
+        ball_position: impact_state.position,
+        ball_velocity_before: impact_state.velocity,
+        ball_spin_before: impact_state.spin,
+        ball_velocity_after: v_after,
+        ball_spin_after: paddle.spin_after,
+    };
+
+    // The plan checks itself: its predicted return, and no contact before the impact.
+    let (landing_time, landing_position, net_clearance) = predict_return(
+        &p.ball,
+        &BallState::new(impact.ball_position, v_after, paddle.spin_after),
+        t_i,
+        req.target.z,
+        &opts,
+    )?;
+    let early_contact_clearance = crate::contact::early_contact_clearance(p, &ball_start, &motion)?;
+    if early_contact_clearance.clearance <= 0.0 {
+        return Err(Error::EarlyContact {
+            time: early_contact_clearance.time,
+            lead: t_i - early_contact_clearance.time,
+            penetration: -early_contact_clearance.clearance,
+        });
+    }
+    let checks = PlanChecks {
+        landing_position,
+        landing_time,
+        net_clearance,
+        lands_on_opponent_court: table::over_opponent_court(&landing_position),
+        early_contact_clearance: early_contact_clearance.clearance,
+    };
+    let timing = StageTimes {
+        forward: forward_us,
+        backward: backward_us,
+        reset_inverse: reset_us,
+        trajectory: trajectory_us,
+        total: micros(t_start),
+    };
+    Ok(Plan {
+        impact,
+        paddle: PaddleAtImpact {
+            position: impact_position,
+            orientation: paddle.orientation,
+            velocity: paddle.velocity,
+        },
+        motion,
+        checks,
+        timing,
+        ball_start,
+    })
+}
+
+/// Flies a returned ball from `(t, state)` until its centre comes down to `z_land`:
+/// the landing time (scenario clock), the landing point, and the clearance over the net
+/// top if it crosses the net plane first. Errors if it does not come down within 3 s.
+pub fn predict_return(
+    params: &ball_dynamics::Parameters,
+    state: &BallState,
+    t: f64,
+    z_land: f64,
+    opts: &FlightOptions,
+) -> Result<(f64, Vector3<f64>, Option<f64>), Error> {
+    const HORIZON: f64 = 3.0; // s; a return takes well under a second.
+    let mut stops = Stops {
+        touchdown_z: Some(z_land),
+        plane_x: None,
+    };
+    let mut net = None;
+    let mut s = *state;
+    let mut elapsed = 0.0;
+    if s.position.x < table::NET_X {
+        stops.plane_x = Some((table::NET_X, Direction::Rising));
+    }
+    loop {
+        let end = ball_dynamics::fly(params, &s, HORIZON - elapsed, &stops, opts)?;
+        elapsed += end.t;
+        s = end.state;
+        match end.reason {
+            StopReason::Plane => {
+                net = Some(s.position.z - params.r - table::NET_HEIGHT);
+                stops.plane_x = None;
+                if HORIZON - elapsed <= 0.0 {
+                    break;
+                }
+            }
+            StopReason::Touchdown => return Ok((t + elapsed, s.position, net)),
+            StopReason::TimeLimit => break,
+        }
+    }
+    Err(Error::InvalidField {
+        field: "target.position",
+        reason: format!(
+            "the returned ball does not come down to z = {z_land} m within {HORIZON} s"
+        ),
+    })
+}

@@ -1,0 +1,455 @@
+//! The scenario file: what the planner is asked (a public interface: fields are only ever
+//! added, never renamed).
+//!
+//! SI units, the paper's world frame (table top z = 0, x along the table from our end, net at
+//! x = 1.37 m), times on the scenario's clock (t = 0 is the time of the ball state, or the
+//! clock of the track's timestamps). Unknown fields are rejected, so a typo never falls back
+//! silently to a default.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+use crate::params::{ParameterOverrides, PlannerParameters};
+
+/// A planning scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The incoming ball: its state at t = 0, or a track of timestamped measurements.
+    pub ball: BallInput,
+    /// When to strike.
+    pub impact: ImpactSpec,
+    /// Where, when and with what spin the ball should arrive.
+    pub target: TargetSpec,
+    /// The paddle's state at t = 0. Default: the paper's (Sec. 6.3), at the origin, with
+    /// orientation R_Y(π/2) R_X(0), at rest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paddle: Option<PaddleInput>,
+    /// Where the paddle is put at the impact. Default `"radius-aware"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactModel>,
+    /// How the post-impact velocity is found. Default `"full"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<Method>,
+    /// Overrides of the model parameters, keys of `parameters.md`; the rest keep the
+    /// values of the `serra2016` preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<ParameterOverrides>,
+}
+
+/// The incoming ball: either `position`, `velocity` and `spin` (its state at t = 0), or
+/// `track` and `spin` (timestamped measurements; the state is fitted, eq. (7)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BallInput {
+    /// Centre position at t = 0, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f64; 3]>,
+    /// Velocity at t = 0, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 3]>,
+    /// Spin, rad/s (constant in flight; known, not fitted).
+    pub spin: [f64; 3],
+    /// Timestamped measurements of the ball before the impact (instead of position and
+    /// velocity), oldest first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track: Option<Vec<TrackPoint>>,
+    /// Standard deviation of the track's position noise per component, m (default 0.002).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_sigma: Option<f64>,
+    /// Standard deviation of the track's velocity noise per component, m/s (default 0.05).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_sigma: Option<f64>,
+}
+
+/// Default track position noise, m (a stereo high-speed camera; the σ = 2 mm).
+pub const DEFAULT_POSITION_SIGMA: f64 = 0.002;
+/// Default track velocity noise, m/s.
+pub const DEFAULT_VELOCITY_SIGMA: f64 = 0.05;
+
+/// One measurement of the incoming ball.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrackPoint {
+    /// Time of the measurement on the scenario's clock, s.
+    pub t: f64,
+    /// Measured centre position, m.
+    pub position: [f64; 3],
+    /// Measured velocity, m/s (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 3]>,
+}
+
+/// When to strike.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImpactSpec {
+    /// The impact time t_i on the scenario's clock, s (> epsilon).
+    pub time: f64,
+}
+
+/// The wanted return.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// The ball-centre position wanted at t_i + flight_time, m (for a landing on the table
+    /// its z is the ball radius).
+    pub position: [f64; 3],
+    /// The flight time T after the impact, s (> 0).
+    pub flight_time: f64,
+    /// The wanted post-impact spin components, rad/s (the x component follows from
+    /// ṽᵀω̃ = 0, Sec. 6.1).
+    pub spin: SpinYz,
+}
+
+/// The y and z components of a spin, rad/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpinYz {
+    /// ω_y, rad/s.
+    pub y: f64,
+    /// ω_z, rad/s.
+    pub z: f64,
+}
+
+/// The paddle's state at t = 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PaddleInput {
+    /// Paddle centre, m.
+    pub position: [f64; 3],
+    /// Orientation R_P (rows; its third column is the paddle's normal). Within 1e-3 of a
+    /// rotation (Frobenius norm of RᵀR − I, det > 0) it is re-orthonormalised to the nearest
+    /// rotation; beyond that it is rejected.
+    pub orientation: [[f64; 3]; 3],
+    /// Linear velocity, world frame, m/s.
+    pub velocity: [f64; 3],
+    /// Angular velocity, body frame (eq. 1d), rad/s.
+    pub angular_velocity: [f64; 3],
+}
+
+/// Where the paddle is put at the impact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+pub enum ContactModel {
+    /// The paddle plane touches the ball at t_i: p_P^i = p_B^i − r n.
+    #[default]
+    #[serde(rename = "radius-aware")]
+    RadiusAware,
+    /// The paper's: p_P^i = p_B^i (the ball meets the paddle before its centre reaches the
+    /// planned point, by about r over the approach speed).
+    #[serde(rename = "paper")]
+    Paper,
+}
+
+/// How the post-impact velocity is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+pub enum Method {
+    /// The paper's: least squares over the full aerodynamic model, eq. (8).
+    #[default]
+    #[serde(rename = "full")]
+    Full,
+    /// Liu et al. (2012): the closed form of the simplified model (6) (the tables' row A).
+    #[serde(rename = "liu")]
+    Liu,
+}
+
+/// Tolerance on ‖RᵀR − I‖_F within which an orientation is re-orthonormalised.
+pub const ORIENTATION_TOLERANCE: f64 = 1e-3;
+
+/// The largest track the planner accepts (measurements). Bounds the track fit's work.
+pub const MAX_TRACK_LEN: usize = aero_solve::MAX_TRACK_LEN;
+
+impl Scenario {
+    /// Parses a JSON scenario.
+    pub fn from_json(text: &str) -> Result<Self, Error> {
+        serde_json::from_str(text).map_err(|e| Error::Parse(e.to_string()))
+    }
+
+    /// Parses a TOML scenario (the same fields).
+    pub fn from_toml(text: &str) -> Result<Self, Error> {
+        toml::from_str(text).map_err(|e| Error::Parse(e.to_string().trim().replace('\n', " ")))
+    }
+
+    /// Parses JSON, or TOML when the text does not start like a JSON object.
+    pub fn parse(text: &str) -> Result<Self, Error> {
+        if text.trim_start().starts_with('{') {
+            Self::from_json(text)
+        } else {
+            Self::from_toml(text)
+        }
+    }
+}
+
+fn finite3(v: &[f64; 3], field: &'static str) -> Result<Vector3<f64>, Error> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(Error::InvalidField {
+                field,
+                reason: format!("component {i} is {x}, not a finite number"),
+            });
+        }
+    }
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
+
+fn finite(x: f64, field: &'static str) -> Result<f64, Error> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(Error::InvalidField {
+            field,
+            reason: format!("{x} is not a finite number"),
+        })
+    }
+}
+
+/// Re-orthonormalises a near-rotation, or says how far it is from one.
+pub fn orientation_from_rows(
+    rows: &[[f64; 3]; 3],
+    field: &'static str,
+) -> Result<Rotation3<f64>, Error> {
+    let mut m = Matrix3::zeros();
+    for i in 0..3 {
+        for j in 0..3 {
+            let x = rows[i][j];
+            if !x.is_finite() {
+                return Err(Error::InvalidField {
+                    field,
+                    reason: format!("entry ({i}, {j}) is {x}, not a finite number"),
+                });
+            }
+            m[(i, j)] = x;
+        }
+    }
+    let dev = (m.transpose() * m - Matrix3::identity()).norm();
+    let det = m.determinant();
+    if !(dev <= ORIENTATION_TOLERANCE && det > 0.0) {
+        return Err(Error::InvalidField {
+            field,
+            reason: format!(
+                "not a rotation: |RᵀR − I| = {dev:.3e} (tolerance {ORIENTATION_TOLERANCE:e}), det = {det:.6}"
+            ),
+        });
+    }
+    // The nearest rotation in the Frobenius norm is the orthogonal polar factor; a few
+    // Newton iterations X <- (X + X^-T) / 2 converge quadratically from within 1e-3.
+    let mut x = m;
+    for _ in 0..8 {
+        let Some(inv) = x.try_inverse() else { break };
+        x = 0.5 * (x + inv.transpose());
+    }
+    Ok(Rotation3::from_matrix_unchecked(x))
+}
+
+/// The incoming ball, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BallSource {
+    /// Its state at t = 0.
+    State(ball_dynamics::BallState),
+    /// A track (time-ordered, at most [`MAX_TRACK_LEN`] points) and the known spin.
+    Track {
+        /// The measurements.
+        points: Vec<aero_solve::Measurement>,
+        /// Spin, rad/s.
+        spin: Vector3<f64>,
+        /// Measurement noise (position m, velocity m/s).
+        sigmas: (f64, f64),
+    },
+}
+
+/// The paddle's state, validated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaddleStart {
+    /// Centre, m.
+    pub position: Vector3<f64>,
+    /// Orientation.
+    pub orientation: Rotation3<f64>,
+    /// Linear velocity, world frame, m/s.
+    pub velocity: Vector3<f64>,
+    /// Angular velocity, body frame, rad/s.
+    pub angular_velocity: Vector3<f64>,
+}
+
+impl PaddleStart {
+    /// The paper's start (Sec. 6.3): at the origin, R_Y(π/2) R_X(0), at rest.
+    pub fn paper() -> Self {
+        Self {
+            position: Vector3::zeros(),
+            orientation: Rotation3::from_axis_angle(
+                &Vector3::y_axis(),
+                core::f64::consts::FRAC_PI_2,
+            ),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        }
+    }
+}
+
+/// A validated request: everything the planner needs, checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    /// The incoming ball.
+    pub ball: BallSource,
+    /// Impact time t_i, s.
+    pub impact_time: f64,
+    /// Target ball-centre position, m.
+    pub target: Vector3<f64>,
+    /// Flight time after the impact, s.
+    pub flight_time: f64,
+    /// Wanted post-impact spin (y, z), rad/s.
+    pub spin_after_yz: (f64, f64),
+    /// The paddle at t = 0.
+    pub paddle: PaddleStart,
+    /// Contact model.
+    pub contact: ContactModel,
+    /// Backward method.
+    pub method: Method,
+    /// Parameters.
+    pub params: PlannerParameters,
+}
+
+impl Scenario {
+    /// Validates every field and builds the planner's request.
+    pub fn to_request(&self) -> Result<PlanRequest, Error> {
+        let mut params = PlannerParameters::serra2016();
+        if let Some(o) = &self.parameters {
+            params = o.apply(params)?;
+        }
+        params.validate()?;
+
+        let spin = finite3(&self.ball.spin, "ball.spin")?;
+        let ball = match (&self.ball.position, &self.ball.velocity, &self.ball.track) {
+            (Some(p), Some(v), None) => BallSource::State(ball_dynamics::BallState::new(
+                finite3(p, "ball.position")?,
+                finite3(v, "ball.velocity")?,
+                spin,
+            )),
+            (None, None, Some(track)) => {
+                if track.is_empty() {
+                    return Err(Error::InvalidField {
+                        field: "ball.track",
+                        reason: "is empty; give at least one measurement".into(),
+                    });
+                }
+                if track.len() > MAX_TRACK_LEN {
+                    return Err(Error::InvalidField {
+                        field: "ball.track",
+                        reason: format!(
+                            "has {} points; at most {MAX_TRACK_LEN} are accepted",
+                            track.len()
+                        ),
+                    });
+                }
+                let mut points = Vec::with_capacity(track.len());
+                let mut last_t = f64::NEG_INFINITY;
+                for pt in track {
+                    let t = finite(pt.t, "ball.track[].t")?;
+                    if t <= last_t {
+                        return Err(Error::InvalidField {
+                            field: "ball.track[].t",
+                            reason: format!("times must increase strictly; {t} follows {last_t}"),
+                        });
+                    }
+                    last_t = t;
+                    let position = finite3(&pt.position, "ball.track[].position")?;
+                    let velocity = match &pt.velocity {
+                        Some(v) => Some(finite3(v, "ball.track[].velocity")?),
+                        None => None,
+                    };
+                    points.push(aero_solve::Measurement {
+                        time: t,
+                        position,
+                        velocity,
+                    });
+                }
+                let sigma = |x: Option<f64>, d: f64, field| match x {
+                    None => Ok(d),
+                    Some(s) if s.is_finite() && s > 0.0 => Ok(s),
+                    Some(s) => Err(Error::InvalidField {
+                        field,
+                        reason: format!("{s} must be finite and > 0"),
+                    }),
+                };
+                let sigmas = (
+                    sigma(
+                        self.ball.position_sigma,
+                        DEFAULT_POSITION_SIGMA,
+                        "ball.position_sigma",
+                    )?,
+                    sigma(
+                        self.ball.velocity_sigma,
+                        DEFAULT_VELOCITY_SIGMA,
+                        "ball.velocity_sigma",
+                    )?,
+                );
+                BallSource::Track {
+                    points,
+                    spin,
+                    sigmas,
+                }
+            }
+            _ => {
+                return Err(Error::InvalidField {
+                    field: "ball",
+                    reason: "give either position and velocity, or track (with spin in both cases)"
+                        .into(),
+                });
+            }
+        };
+
+        let impact_time = finite(self.impact.time, "impact.time")?;
+        if impact_time <= params.epsilon {
+            return Err(Error::InvalidField {
+                field: "impact.time",
+                reason: format!(
+                    "t_i = {impact_time} s must exceed epsilon = {} s (the trajectory ends epsilon before the impact)",
+                    params.epsilon
+                ),
+            });
+        }
+        if let BallSource::Track { points, .. } = &ball {
+            let last = points[points.len() - 1].time;
+            if last > impact_time - params.epsilon {
+                return Err(Error::InvalidField {
+                    field: "ball.track",
+                    reason: format!(
+                        "the last measurement (t = {last} s) must come before t_i - epsilon = {} s",
+                        impact_time - params.epsilon
+                    ),
+                });
+            }
+        }
+        let target = finite3(&self.target.position, "target.position")?;
+        let flight_time = finite(self.target.flight_time, "target.flight_time")?;
+        if flight_time <= 0.0 {
+            return Err(Error::InvalidField {
+                field: "target.flight_time",
+                reason: format!("{flight_time} s must be > 0"),
+            });
+        }
+        let sy = finite(self.target.spin.y, "target.spin.y")?;
+        let sz = finite(self.target.spin.z, "target.spin.z")?;
+        let paddle = match &self.paddle {
+            None => PaddleStart::paper(),
+            Some(p) => PaddleStart {
+                position: finite3(&p.position, "paddle.position")?,
+                orientation: orientation_from_rows(&p.orientation, "paddle.orientation")?,
+                velocity: finite3(&p.velocity, "paddle.velocity")?,
+                angular_velocity: finite3(&p.angular_velocity, "paddle.angular_velocity")?,
+            },
+        };
+        Ok(PlanRequest {
+            ball,
+            impact_time,
+            target,
+            flight_time,
+            spin_after_yz: (sy, sz),
+            paddle,
+            contact: self.contact.unwrap_or_default(),
+            method: self.method.unwrap_or_default(),
+            params,
+        })
+    }
+}

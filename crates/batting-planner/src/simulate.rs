@@ -1,0 +1,159 @@
+//! The closed-loop simulator: the ball flies under the full model, the paddle follows the
+//! plan's commanded motion, and the rebound happens where they actually meet. It measures
+//! what the seed paper's Sec. 6.1 and Tables 3-5 measure.
+
+use ball_dynamics::{BallState, FlightOptions, FullModel, table};
+use nalgebra::{SVector, Vector3};
+use rk45::{Control, Direction, Events, Options};
+
+use crate::planner::{Plan, predict_return};
+use crate::scenario::PlanRequest;
+use crate::{Error, contact};
+
+/// How the simulated stroke ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// The paddle hit the ball and the ball came down to the target's height.
+    Returned,
+    /// The ball never met the paddle's front face within its disc.
+    Miss,
+}
+
+/// The actual contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Time of contact, s.
+    pub time: f64,
+    /// Ball centre at contact, m.
+    pub ball_position: Vector3<f64>,
+    /// Ball state just after the rebound.
+    pub after: BallState,
+}
+
+/// The simulated stroke, with the paper's measures and signs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulationReport {
+    /// Returned or missed.
+    pub outcome: Outcome,
+    /// The contact, if any.
+    pub contact: Option<Contact>,
+    /// Landing time (scenario clock, s) and point (m), if the ball was hit.
+    pub landing: Option<(f64, Vector3<f64>)>,
+    /// Δt_i = planned − actual impact time, s.
+    pub impact_time_error: Option<f64>,
+    /// Δp_i = |planned − actual impact position of the ball centre|, m.
+    pub impact_position_error: Option<f64>,
+    /// Δt_d = wanted (t_i + T) − actual landing time, s.
+    pub landing_time_error: Option<f64>,
+    /// Δp_d = |actual − wanted landing point|, m.
+    pub landing_position_error: Option<f64>,
+    /// Whether the returned ball cleared the net.
+    pub cleared_net: bool,
+    /// Whether it landed on the opponent's court.
+    pub landed_on_opponent_court: bool,
+}
+
+/// How long after the planned impact the simulator keeps looking for a contact, s.
+const CONTACT_HORIZON: f64 = 0.3;
+/// Largest integration step of the simulated approach, s: the paddle sweeps through the
+/// ball's path, and the contact event is detected by a sign change over each step.
+const SIM_MAX_STEP: f64 = 2e-3;
+
+/// Simulates the stroke of `plan` against the ball of `req` (for a track, the fitted state
+/// at its last measurement is taken as the truth).
+pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Error> {
+    let p = &req.params;
+    let (t0, s0) = plan.ball_start;
+    let motion = &plan.motion;
+    let model = FullModel {
+        params: p.ball,
+        spin: s0.spin,
+    };
+    let r = p.ball.r;
+    let events = Events {
+        g: |t: f64, y: &SVector<f64, 6>| {
+            // Signed distance of the ball centre from the paddle's front face, minus r.
+            match motion.eval(t) {
+                Ok(pose) => {
+                    let c = Vector3::new(y[0], y[1], y[2]);
+                    [pose.normal().dot(&(c - pose.position)) - r]
+                }
+                Err(_) => [1.0],
+            }
+        },
+        direction: [Direction::Falling],
+    };
+    let opts = Options {
+        h_max: SIM_MAX_STEP,
+        ..FlightOptions::planning().integrator
+    };
+    let mut contact_pose = None;
+    let t_end = plan.impact.time + p.delta + CONTACT_HORIZON;
+    let sol =
+        rk45::integrate_with_events(&model, t0, s0.to_vector(), t_end, &opts, &events, |hit| {
+            let Ok(pose) = motion.eval(hit.t) else {
+                return Control::Continue;
+            };
+            let c = Vector3::new(hit.y[0], hit.y[1], hit.y[2]);
+            let (_, d) = contact::distance_to_disc(&pose, p.paddle_radius, &c);
+            let n = pose.normal();
+            let rho = ((c - pose.position) - n * d).norm();
+            if rho <= p.paddle_radius {
+                contact_pose = Some(pose);
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })?;
+    let (Some(hit), Some(pose)) = (sol.stopped_by, contact_pose) else {
+        return Ok(SimulationReport {
+            outcome: Outcome::Miss,
+            contact: None,
+            landing: None,
+            impact_time_error: None,
+            impact_position_error: None,
+            landing_time_error: None,
+            landing_position_error: None,
+            cleared_net: false,
+            landed_on_opponent_court: false,
+        });
+    };
+    let before = BallState::from_vector(&hit.y, s0.spin);
+    let n = pose.normal();
+    // The reset map with the velocity of the paddle's material point at the contact.
+    let contact_point = before.position - n * r;
+    let after = reset_map::forward(
+        &p.paddle,
+        &reset_map::BallState {
+            velocity: before.velocity,
+            spin: before.spin,
+        },
+        &reset_map::PaddleState {
+            orientation: pose.orientation,
+            velocity: pose.point_velocity(&contact_point),
+        },
+    )?;
+    let after = BallState::new(before.position, after.velocity, after.spin);
+    let (t_land, p_land, net) = predict_return(
+        &p.ball,
+        &after,
+        hit.t,
+        req.target.z,
+        &FlightOptions::planning(),
+    )?;
+    Ok(SimulationReport {
+        outcome: Outcome::Returned,
+        contact: Some(Contact {
+            time: hit.t,
+            ball_position: before.position,
+            after,
+        }),
+        landing: Some((t_land, p_land)),
+        impact_time_error: Some(plan.impact.time - hit.t),
+        impact_position_error: Some((plan.impact.ball_position - before.position).norm()),
+        landing_time_error: Some(plan.impact.time + req.flight_time - t_land),
+        landing_position_error: Some((p_land - req.target).norm()),
+        cleared_net: net.is_some_and(|c| c > 0.0),
+        landed_on_opponent_court: table::over_opponent_court(&p_land),
+    })
+}
