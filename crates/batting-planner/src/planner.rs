@@ -104,7 +104,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     let t0 = Instant::now();
     let (ball_start, impact_state) = match &req.ball {
         BallSource::State(s) => {
-            let (at_impact, _) = ball_dynamics::propagate(&p.ball, s, t_i, &opts)?;
+            // Direct integration (eq. 7 with one exact measurement has it as its minimiser).
+            let at_impact = aero_solve::forward_from_state(&p.ball, s, t_i)?;
             ((0.0, *s), at_impact)
         }
         BallSource::Track {

@@ -1,0 +1,630 @@
+//! The aerodynamic backward solution, eq. (8): the post-impact velocity that lands the ball
+//! on the target after the wanted flight time, with the spin that velocity produces.
+
+use ball_dynamics::liu::LiuModel;
+use ball_dynamics::{BallState, FlightOptions, Parameters};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
+use nalgebra::storage::Owned;
+use nalgebra::{Matrix3, U3, Vector3};
+
+use crate::Error;
+use crate::error::{check_finite, check_finite_scalar};
+use crate::variational::VelocitySensitivity;
+
+/// What the planner asks of the return flight. World frame, SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BackwardRequest {
+    /// Impact point `p_B^i` (the ball centre at the impact), m.
+    pub impact_position: Vector3<f64>,
+    /// Ball velocity just before the impact, `v⁻`, m/s.
+    pub velocity_before: Vector3<f64>,
+    /// Ball spin just before the impact, `ω⁻`, rad/s.
+    pub spin_before: Vector3<f64>,
+    /// Wanted post-impact spin, y component `ω_y⁺`, rad/s.
+    pub spin_after_y: f64,
+    /// Wanted post-impact spin, z component `ω_z⁺`, rad/s. (The x component follows from
+    /// `ṽᵀ ω̃ = 0` and so depends on the post-impact velocity.)
+    pub spin_after_z: f64,
+    /// Target `p_B^d`: where the ball centre must be at the end of the flight, m.
+    pub target: Vector3<f64>,
+    /// Flight time from the impact to the target, `t_d` of the paper (a duration, not an
+    /// absolute time; parameters.md), s, > 0.
+    pub flight_time: f64,
+}
+
+impl BackwardRequest {
+    /// Checks that every field is finite and the flight time positive.
+    pub fn validate(&self) -> Result<(), Error> {
+        check_finite("impact_position", &self.impact_position)?;
+        check_finite("velocity_before", &self.velocity_before)?;
+        check_finite("spin_before", &self.spin_before)?;
+        check_finite_scalar("spin_after_y", self.spin_after_y)?;
+        check_finite_scalar("spin_after_z", self.spin_after_z)?;
+        check_finite("target", &self.target)?;
+        check_finite_scalar("flight_time", self.flight_time)?;
+        if self.flight_time <= 0.0 {
+            return Err(Error::InvalidInput {
+                name: "flight_time",
+                value: self.flight_time,
+                reason: "must be > 0 s",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The iteration used for eq. (8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// MINPACK's Levenberg–Marquardt (`lmder`, the `levenberg-marquardt` crate) with the
+    /// variational Jacobian: the seed paper's method (it used MATLAB's `lsqcurvefit` and
+    /// Lourakis' levmar). The default.
+    LevenbergMarquardt,
+    /// Undamped Newton steps `δ = −J⁻¹ r` with the same Jacobian, halved (up to 8 times)
+    /// until the landing error decreases. Kept for comparison (crate docs, "Method").
+    GaussNewton,
+}
+
+/// Settings of [`backward`]. [`Default`] gives the values documented on each field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BackwardOptions {
+    /// Stop as soon as the landing error `|p(T) − p_B^d|`, measured by a flight with
+    /// `flight`, is at most this, m. Default 1e-9 m; at least [`MIN_LANDING_TOLERANCE`]:
+    /// the iteration can drive the *computed* miss to 1e-16 m, but the flight itself is
+    /// only good to ≈ 1e-11 m at [`FlightOptions::planning`], so a smaller tolerance would
+    /// claim more than is known.
+    pub landing_tolerance: f64,
+    /// Iteration cap (Jacobian evaluations), ≥ 1. Default 30. Reaching it gives
+    /// [`Error::NotConverged`] with the best landing error. At most `4 ×` this many
+    /// residual flights are flown (rejected trial steps included).
+    pub max_iterations: usize,
+    /// Largest acceptable post-impact speed `|v⁺|`, m/s (> 0). Trial velocities above it
+    /// are rejected, and an iteration that cannot land without exceeding it ends in
+    /// [`Error::TooFast`]. Default `f64::INFINITY` (disabled): what a stroke can reach is
+    /// the planner's business.
+    pub max_speed: f64,
+    /// Integration of the residual flights, which decide convergence: the landing error is
+    /// that of [`crate::flight::propagate`] (the full model split at the kinks of `f`)
+    /// with these options. Default [`FlightOptions::planning`].
+    pub flight: FlightOptions,
+    /// Integration of the flights with variational equations, which give the Jacobian (and
+    /// the residual of the initial guess, whose miss is centimetres). Default rtol = 1e-6,
+    /// atol = 1e-8: the state is then good to ≈ 1e-8 m and the Jacobian to ≈ 1e-8 s,
+    /// which changes a Newton step by a relative 1e-8, so the iteration still converges
+    /// quadratically, at a quarter of the steps of the planning tolerance.
+    pub jacobian_integrator: rk45::Options,
+    /// The iteration. Default [`Method::LevenbergMarquardt`].
+    pub method: Method,
+}
+
+impl Default for BackwardOptions {
+    fn default() -> Self {
+        Self {
+            landing_tolerance: 1e-9,
+            max_iterations: 30,
+            max_speed: f64::INFINITY,
+            flight: FlightOptions::planning(),
+            jacobian_integrator: rk45::Options {
+                rtol: 1e-6,
+                atol: 1e-8,
+                max_steps: 20_000,
+                ..rk45::Options::default()
+            },
+            method: Method::LevenbergMarquardt,
+        }
+    }
+}
+
+/// Smallest accepted `BackwardOptions::landing_tolerance`, m: a tenth of the planning
+/// flights' ≈ 1e-11 m accuracy.
+pub const MIN_LANDING_TOLERANCE: f64 = 1e-12;
+
+impl BackwardOptions {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(self.landing_tolerance.is_finite() && self.landing_tolerance >= MIN_LANDING_TOLERANCE)
+        {
+            return Err(Error::InvalidInput {
+                name: "landing_tolerance",
+                value: self.landing_tolerance,
+                reason: "must be finite and >= MIN_LANDING_TOLERANCE = 1e-12 m",
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::InvalidInput {
+                name: "max_iterations",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if self.max_speed.is_nan() || self.max_speed <= 0.0 {
+            return Err(Error::InvalidInput {
+                name: "max_speed",
+                value: self.max_speed,
+                reason: "must be > 0 m/s (infinity disables it)",
+            });
+        }
+        self.flight.integrator.validate()?;
+        self.jacobian_integrator.validate()?;
+        Ok(())
+    }
+}
+
+/// Work counters of a solve.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BackwardStats {
+    /// Residual flights (the full model alone, at `BackwardOptions::flight`).
+    pub residual_flights: usize,
+    /// Flights with the variational equations (at `BackwardOptions::jacobian_integrator`),
+    /// the initial guess's included.
+    pub jacobian_flights: usize,
+    /// Integrator work summed over all flights.
+    pub integrator: rk45::Stats,
+}
+
+impl BackwardStats {
+    fn add(&mut self, s: &rk45::Stats) {
+        self.integrator.accepted_steps += s.accepted_steps;
+        self.integrator.rejected_steps += s.rejected_steps;
+        self.integrator.function_evaluations += s.function_evaluations;
+    }
+}
+
+/// The answer of [`backward`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BackwardSolution {
+    /// Post-impact velocity `v⁺`, m/s.
+    pub velocity_after: Vector3<f64>,
+    /// Full post-impact spin `ω⁺`, rad/s: the wanted y and z components and the x
+    /// component from `ṽᵀ ω̃ = 0`.
+    pub spin_after: Vector3<f64>,
+    /// The ball state at the end of the flight (after `flight_time`), from the residual
+    /// flight.
+    pub landing: BallState,
+    /// `|p(T) − p_B^d|`, m (≤ `BackwardOptions::landing_tolerance`).
+    pub landing_error: f64,
+    /// `∂p(T)/∂v⁺`, s, at the last iterate that needed one (one Newton step from the
+    /// answer, a relative difference of ≈ 1e-5 or less): the total derivative of the
+    /// landing point with respect to the post-impact velocity, the spin rule included. Its
+    /// inverse maps a landing tolerance to a velocity tolerance.
+    pub jacobian: Matrix3<f64>,
+    /// Iterations (Jacobian evaluations) used.
+    pub iterations: usize,
+    /// Work counters.
+    pub stats: BackwardStats,
+}
+
+/// The post-impact state of Liu's planner (the seed paper's "A"): closed form only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiuSolution {
+    /// Post-impact velocity `v⁺` from the closed-form inverse of model (6), m/s.
+    pub velocity_after: Vector3<f64>,
+    /// Full post-impact spin `ω⁺`, rad/s (x component from `ṽᵀ ω̃ = 0`).
+    pub spin_after: Vector3<f64>,
+}
+
+/// The full-model flight of one candidate `v⁺`: see [`landing`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Landing {
+    /// Full post-impact spin `ω⁺` the candidate produces, rad/s.
+    pub spin_after: Vector3<f64>,
+    /// The ball state after `flight_time`.
+    pub state: BallState,
+    /// `p(T) − p_B^d`, m.
+    pub miss: Vector3<f64>,
+    /// `∂p(T)/∂v⁺`, s (through the spin rule included).
+    pub jacobian: Matrix3<f64>,
+}
+
+/// The post-impact spin `ω⁺` for a candidate `v⁺` and its derivative `∂ω⁺/∂v⁺` (rad/m; only
+/// the first row is non-zero).
+fn spin_after(
+    req: &BackwardRequest,
+    v_plus: &Vector3<f64>,
+) -> Result<(Vector3<f64>, Matrix3<f64>), Error> {
+    let g = reset_map::post_impact_spin_x_gradient(
+        &req.velocity_before,
+        &req.spin_before,
+        v_plus,
+        req.spin_after_y,
+        req.spin_after_z,
+    )?;
+    let spin = Vector3::new(g.value, req.spin_after_y, req.spin_after_z);
+    let mut d = Matrix3::zeros();
+    d.set_row(0, &g.d_velocity_after.transpose());
+    Ok((spin, d))
+}
+
+/// The residual flight: the full model from `(p_B^i, v⁺, ω⁺(v⁺))` for `flight_time`.
+fn residual_flight(
+    params: &Parameters,
+    req: &BackwardRequest,
+    v_plus: &Vector3<f64>,
+    flight: &FlightOptions,
+) -> Result<(BallState, rk45::Stats), Error> {
+    let (spin, _) = spin_after(req, v_plus)?;
+    let start = BallState::new(req.impact_position, *v_plus, spin);
+    crate::flight::propagate(params, &start, req.flight_time, flight)
+}
+
+/// The flight with the variational equations: the end state and `∂p(T)/∂v⁺`.
+fn jacobian_flight(
+    params: &Parameters,
+    req: &BackwardRequest,
+    v_plus: &Vector3<f64>,
+    integrator: &rk45::Options,
+) -> Result<(BallState, Matrix3<f64>, rk45::Stats), Error> {
+    let (spin, spin_gradient) = spin_after(req, v_plus)?;
+    let sys = VelocitySensitivity {
+        params: *params,
+        spin,
+        spin_gradient,
+    };
+    let y0 = VelocitySensitivity::initial_state(&req.impact_position, v_plus);
+    let (y, stats) =
+        crate::flight::integrate_split(&sys, params, &spin, 0.0, y0, req.flight_time, integrator)?;
+    let y = &y;
+    let state = BallState::new(
+        Vector3::new(y[0], y[1], y[2]),
+        Vector3::new(y[3], y[4], y[5]),
+        spin,
+    );
+    Ok((state, VelocitySensitivity::position_sensitivity(y), stats))
+}
+
+/// The full-model flight of a candidate post-impact velocity `v_plus` (m/s): the spin it
+/// produces (x component from `ṽᵀ ω̃ = 0`), where the ball is after `flight_time`
+/// ([`crate::flight::propagate`] with `flight`), the miss `p(T) − p_B^d`, and `∂p(T)/∂v⁺`
+/// from the variational equations integrated with the same options. The residual and
+/// Jacobian of eq. (8) at `v_plus`; also the way to score Liu's planner in the full model.
+pub fn landing(
+    params: &Parameters,
+    req: &BackwardRequest,
+    v_plus: &Vector3<f64>,
+    flight: &FlightOptions,
+) -> Result<Landing, Error> {
+    params.validate()?;
+    req.validate()?;
+    check_finite("v_plus", v_plus)?;
+    let (state, _) = residual_flight(params, req, v_plus, flight)?;
+    let (_, jacobian, _) = jacobian_flight(params, req, v_plus, &flight.integrator)?;
+    Ok(Landing {
+        spin_after: state.spin,
+        miss: state.position - req.target,
+        state,
+        jacobian,
+    })
+}
+
+/// Liu et al. (2012)'s planner, the seed paper's baseline "A": `v⁺` from the closed-form
+/// inverse of the simplified model (6) from the impact point to the target in
+/// `flight_time`, and the spin it produces. No flight is integrated.
+///
+/// # Errors
+/// Invalid input; [`Error::SpinRule`] if `v⁺_x = v⁻_x`.
+pub fn liu_backward(params: &Parameters, req: &BackwardRequest) -> Result<LiuSolution, Error> {
+    req.validate()?;
+    let liu = LiuModel::from_parameters(params)?;
+    let velocity_after = liu.inverse(&req.impact_position, &req.target, req.flight_time)?;
+    let (spin_after, _) = spin_after(req, &velocity_after)?;
+    Ok(LiuSolution {
+        velocity_after,
+        spin_after,
+    })
+}
+
+/// Residuals of a rejected trial point (a failed flight, or over the speed limit): large
+/// enough that MINPACK's trust-region ratio is negative (it then shrinks the region and
+/// retries), finite so that no NaN enters the iteration.
+const PENALTY: f64 = 1e30;
+
+/// A residual evaluation: the landing state, or `None` if the flight was not flown or
+/// failed (the reason is kept in the tracker).
+type Eval = Option<BallState>;
+
+/// The state shared by both iterations: the flights, the best landing, the counters.
+struct Tracker<'a> {
+    params: &'a Parameters,
+    req: &'a BackwardRequest,
+    opts: &'a BackwardOptions,
+    stats: BackwardStats,
+    /// The best residual-flight landing: `(v⁺, end state, miss norm)`.
+    best: Option<(Vector3<f64>, BallState, f64)>,
+    /// The Jacobian of the last Jacobian flight.
+    jacobian: Matrix3<f64>,
+    /// Speed of the fastest trial point rejected for `max_speed`, m/s.
+    too_fast: Option<f64>,
+    /// The last flight failure, reported if nothing better happens.
+    failure: Option<Error>,
+}
+
+impl<'a> Tracker<'a> {
+    fn new(params: &'a Parameters, req: &'a BackwardRequest, opts: &'a BackwardOptions) -> Self {
+        Self {
+            params,
+            req,
+            opts,
+            stats: BackwardStats::default(),
+            best: None,
+            jacobian: Matrix3::zeros(),
+            too_fast: None,
+            failure: None,
+        }
+    }
+
+    fn speed_ok(&mut self, v: &Vector3<f64>) -> bool {
+        let speed = v.norm();
+        if speed > self.opts.max_speed {
+            self.too_fast = Some(self.too_fast.map_or(speed, |s| s.max(speed)));
+            false
+        } else {
+            true
+        }
+    }
+
+    /// A residual flight at `v`.
+    fn residual(&mut self, v: &Vector3<f64>) -> Eval {
+        if !self.speed_ok(v) {
+            return None;
+        }
+        self.stats.residual_flights += 1;
+        match residual_flight(self.params, self.req, v, &self.opts.flight) {
+            Ok((end, stats)) => {
+                self.stats.add(&stats);
+                let miss = (end.position - self.req.target).norm();
+                if self.best.as_ref().is_none_or(|b| miss < b.2) {
+                    self.best = Some((*v, end, miss));
+                }
+                Some(end)
+            }
+            Err(e) => {
+                self.failure = Some(e);
+                None
+            }
+        }
+    }
+
+    /// A Jacobian flight at `v`: the miss it sees (m) and `∂p(T)/∂v⁺`.
+    fn jacobian(&mut self, v: &Vector3<f64>) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+        if !self.speed_ok(v) {
+            return None;
+        }
+        self.stats.jacobian_flights += 1;
+        match jacobian_flight(self.params, self.req, v, &self.opts.jacobian_integrator) {
+            Ok((end, jac, stats)) => {
+                self.stats.add(&stats);
+                self.jacobian = jac;
+                Some((end.position - self.req.target, jac))
+            }
+            Err(e) => {
+                self.failure = Some(e);
+                None
+            }
+        }
+    }
+
+    fn converged(&self) -> bool {
+        self.best
+            .as_ref()
+            .is_some_and(|b| b.2 <= self.opts.landing_tolerance)
+    }
+
+    fn finish(self, iterations: usize, capped: bool) -> Result<BackwardSolution, Error> {
+        let tolerance = self.opts.landing_tolerance;
+        match self.best {
+            Some((v, end, miss)) if miss <= tolerance => Ok(BackwardSolution {
+                velocity_after: v,
+                spin_after: end.spin,
+                landing: end,
+                landing_error: miss,
+                jacobian: self.jacobian,
+                iterations,
+                stats: self.stats,
+            }),
+            best => {
+                let residual = best.map_or(f64::INFINITY, |b| b.2);
+                if capped {
+                    Err(Error::NotConverged {
+                        iterations,
+                        evaluations: self.stats.residual_flights + self.stats.jacobian_flights,
+                        residual,
+                        tolerance,
+                    })
+                } else if let Some(speed) = self.too_fast {
+                    Err(Error::TooFast {
+                        speed,
+                        limit: self.opts.max_speed,
+                    })
+                } else if let (None, Some(e)) = (best, self.failure) {
+                    Err(e)
+                } else {
+                    Err(Error::Unreachable {
+                        residual,
+                        tolerance,
+                        iterations,
+                    })
+                }
+            }
+        }
+    }
+}
+
+/// Eq. (8) as a `levenberg-marquardt` problem: parameters `v⁺`, residuals `p(T) − p_B^d`.
+///
+/// `set_params` flies the residual flight; `jacobian` (called by MINPACK only at accepted
+/// points, first thing in each outer iteration) flies the variational one, or ends the
+/// minimisation (`None`) when the accepted point already lands within the tolerance or the
+/// iteration cap is reached. The initial point's residual comes from its Jacobian flight.
+struct Problem<'a> {
+    tracker: core::cell::RefCell<Tracker<'a>>,
+    x: Vector3<f64>,
+    /// The miss at `x`, or `None` for a rejected trial point.
+    miss: Option<Vector3<f64>>,
+    /// The Jacobian at `x` if already flown (the initial point).
+    jacobian: Option<Matrix3<f64>>,
+    iterations: core::cell::Cell<usize>,
+    capped: core::cell::Cell<bool>,
+    max_iterations: usize,
+    /// `(iteration, best miss)` at the start of the current stall window.
+    checkpoint: core::cell::Cell<(usize, f64)>,
+}
+
+/// Stall test of the LM iteration: if the best landing error has not halved within this
+/// many iterations, the target is taken as unreachable ([`Error::Unreachable`]). From
+/// Liu's guess a reachable target converges quadratically, in 2-4 iterations (the random
+/// requests of the tests); LM creeping along with a shrunken trust region is what a
+/// request without a nearby solution (e.g. one needing `ṽ_x → 0`) looks like.
+const STALL_WINDOW: usize = 8;
+
+impl LeastSquaresProblem<f64, U3, U3> for Problem<'_> {
+    type ResidualStorage = Owned<f64, U3>;
+    type JacobianStorage = Owned<f64, U3, U3>;
+    type ParameterStorage = Owned<f64, U3>;
+
+    fn set_params(&mut self, x: &Vector3<f64>) {
+        self.x = *x;
+        self.jacobian = None;
+        let target = self.tracker.get_mut().req.target;
+        self.miss = self
+            .tracker
+            .get_mut()
+            .residual(x)
+            .map(|e| e.position - target);
+    }
+
+    fn params(&self) -> Vector3<f64> {
+        self.x
+    }
+
+    fn residuals(&self) -> Option<Vector3<f64>> {
+        Some(self.miss.unwrap_or(Vector3::repeat(PENALTY)))
+    }
+
+    fn jacobian(&self) -> Option<Matrix3<f64>> {
+        let mut tracker = self.tracker.borrow_mut();
+        if tracker.converged() {
+            return None;
+        }
+        if self.iterations.get() >= self.max_iterations {
+            self.capped.set(true);
+            return None;
+        }
+        let (since, reference) = self.checkpoint.get();
+        let best = tracker.best.as_ref().map_or(f64::INFINITY, |b| b.2);
+        if self.iterations.get() >= since + STALL_WINDOW {
+            if best > 0.5 * reference {
+                return None;
+            }
+            self.checkpoint.set((self.iterations.get(), best));
+        }
+        self.iterations.set(self.iterations.get() + 1);
+        match self.jacobian {
+            Some(j) => Some(j),
+            None => tracker.jacobian(&self.x).map(|(_, j)| j),
+        }
+    }
+}
+
+fn solve_lm(mut tracker: Tracker<'_>, x0: Vector3<f64>) -> Result<BackwardSolution, Error> {
+    let Some((miss, jacobian)) = tracker.jacobian(&x0) else {
+        return tracker.finish(0, false);
+    };
+    let max_iterations = tracker.opts.max_iterations;
+    let problem = Problem {
+        tracker: core::cell::RefCell::new(tracker),
+        x: x0,
+        miss: Some(miss),
+        jacobian: Some(jacobian),
+        iterations: core::cell::Cell::new(0),
+        capped: core::cell::Cell::new(false),
+        max_iterations,
+        checkpoint: core::cell::Cell::new((0, miss.norm())),
+    };
+    // MINPACK's defaults otherwise: its ftol/xtol/gtol of 30 ε never stop a zero-residual
+    // problem before the landing test does, and patience × (n + 1) = 4 × max_iterations
+    // bounds the residual flights.
+    let lm = LevenbergMarquardt::new().with_patience(max_iterations);
+    let (problem, report) = lm.minimize(problem);
+    let capped = problem.capped.get() || report.termination == TerminationReason::LostPatience;
+    let iterations = problem.iterations.get();
+    problem.tracker.into_inner().finish(iterations, capped)
+}
+
+fn solve_gauss_newton(
+    mut tracker: Tracker<'_>,
+    x0: Vector3<f64>,
+) -> Result<BackwardSolution, Error> {
+    let Some((mut miss, mut jac)) = tracker.jacobian(&x0) else {
+        return tracker.finish(0, false);
+    };
+    let mut x = x0;
+    let mut iterations = 1;
+    loop {
+        let Some(step) = jac.lu().solve(&miss) else {
+            return tracker.finish(iterations, false);
+        };
+        let err = miss.norm();
+        let mut t = 1.0;
+        let mut accepted = None;
+        for _ in 0..=8 {
+            let trial = x - step * t;
+            if let Some(end) = tracker.residual(&trial) {
+                let m = end.position - tracker.req.target;
+                if m.norm() < err {
+                    accepted = Some((trial, m));
+                    break;
+                }
+            }
+            t *= 0.5;
+        }
+        let Some((xn, m)) = accepted else {
+            return tracker.finish(iterations, false);
+        };
+        x = xn;
+        miss = m;
+        if tracker.converged() {
+            return tracker.finish(iterations, false);
+        }
+        if iterations >= tracker.opts.max_iterations {
+            return tracker.finish(iterations, true);
+        }
+        iterations += 1;
+        let Some((_, j)) = tracker.jacobian(&x) else {
+            return tracker.finish(iterations, false);
+        };
+        jac = j;
+    }
+}
+
+/// The aerodynamic backward solution, eq. (8) of the seed paper: the post-impact velocity
+/// `v⁺` such that the ball, leaving `p_B^i` with `v⁺` and the spin `ω⁺(v⁺)` (wanted
+/// `ω_y⁺`, `ω_z⁺`; `ω_x⁺` from `ṽᵀ ω̃ = 0`), is at the target after `flight_time` under the
+/// full model (1)-(3).
+///
+/// Started from Liu's closed form ([`liu_backward`]), as the paper does; iterated with
+/// Levenberg–Marquardt (or [`Method::GaussNewton`]) on the variational Jacobian until the
+/// landing error of a [`crate::flight::propagate`] flight is at most
+/// `opts.landing_tolerance`. Free flight only: the table, the net and bounces are the
+/// caller's to check. Nothing is allocated.
+///
+/// # Errors
+/// Invalid input ([`Error::Ball`], [`Error::NonFiniteInput`], [`Error::InvalidInput`]);
+/// [`Error::SpinRule`] if an iterate has `ṽ_x = 0`; [`Error::NotConverged`] at the
+/// iteration cap; [`Error::Unreachable`] if the iteration stalls above the tolerance;
+/// [`Error::TooFast`] if it is pushed past `opts.max_speed`; a flight's own failure if no
+/// flight succeeded.
+pub fn backward(
+    params: &Parameters,
+    req: &BackwardRequest,
+    opts: &BackwardOptions,
+) -> Result<BackwardSolution, Error> {
+    params.validate()?;
+    req.validate()?;
+    opts.validate()?;
+    let guess = liu_backward(params, req)?.velocity_after;
+    let tracker = Tracker::new(params, req, opts);
+    match opts.method {
+        Method::LevenbergMarquardt => solve_lm(tracker, guess),
+        Method::GaussNewton => solve_gauss_newton(tracker, guess),
+    }
+}
