@@ -19,18 +19,46 @@ fn plan_matches_the_independent_reference() {
     let tol = 1e-7;
     let check = |a: &nalgebra::Vector3<f64>, b: &serde_json::Value, what: &str| {
         let b = vec3(b);
-        assert!((a - b).norm() < tol, "{what}: {a:?} vs {b:?}, |d| = {:e}", (a - b).norm());
+        assert!(
+            (a - b).norm() < tol,
+            "{what}: {a:?} vs {b:?}, |d| = {:e}",
+            (a - b).norm()
+        );
     };
     assert!((plan.impact.time - imp["time"].as_f64().unwrap()).abs() < 1e-15);
-    check(&plan.impact.ball_position, &imp["ball_position"], "ball_position");
-    check(&plan.impact.ball_velocity_before, &imp["ball_velocity_before"], "ball_velocity_before");
-    check(&plan.impact.ball_spin_before, &imp["ball_spin_before"], "ball_spin_before");
-    check(&plan.impact.ball_velocity_after, &imp["ball_velocity_after"], "ball_velocity_after");
+    check(
+        &plan.impact.ball_position,
+        &imp["ball_position"],
+        "ball_position",
+    );
+    check(
+        &plan.impact.ball_velocity_before,
+        &imp["ball_velocity_before"],
+        "ball_velocity_before",
+    );
+    check(
+        &plan.impact.ball_spin_before,
+        &imp["ball_spin_before"],
+        "ball_spin_before",
+    );
+    check(
+        &plan.impact.ball_velocity_after,
+        &imp["ball_velocity_after"],
+        "ball_velocity_after",
+    );
     // Spin is ~e_c = 84 times more sensitive than velocity (Δω = −e_c n × Δv).
     let w = vec3(&imp["ball_spin_after"]);
     assert!((plan.impact.ball_spin_after - w).norm() < 100.0 * tol);
-    check(&plan.paddle.position, &e["paddle"]["position"], "paddle.position");
-    check(&plan.paddle.velocity, &e["paddle"]["velocity"], "paddle.velocity");
+    check(
+        &plan.paddle.position,
+        &e["paddle"]["position"],
+        "paddle.position",
+    );
+    check(
+        &plan.paddle.velocity,
+        &e["paddle"]["velocity"],
+        "paddle.velocity",
+    );
     let r = plan.paddle.orientation.matrix();
     for i in 0..3 {
         for j in 0..3 {
@@ -46,7 +74,10 @@ fn plan_matches_the_independent_reference() {
     let cost_ref = tr["cost_rotational"].as_f64().unwrap();
     // The end orientation differs by ≤ 1e-7 rad; over 0.26 s that moves the cost by
     // ~ 2 |ω̇| δθ / T² · T ≈ 1e-5 relative at most.
-    assert!((cost - cost_ref).abs() < 1e-5 * cost_ref, "{cost} vs {cost_ref}");
+    assert!(
+        (cost - cost_ref).abs() < 1e-5 * cost_ref,
+        "{cost} vs {cost_ref}"
+    );
     for (key, m) in tr["orientation_at"].as_object().unwrap() {
         let t: f64 = key.parse().unwrap();
         let t = t.min(traj.t_b());
@@ -56,7 +87,11 @@ fn plan_matches_the_independent_reference() {
             for j in 0..3 {
                 let x = m[i][j].as_f64().unwrap();
                 // Keys are printed to 12 decimals (5e-13 s) at |ω| ≲ 10 rad/s: negligible.
-                assert!((rr[(i, j)] - x).abs() < tol, "R(t={key})({i},{j}): {} vs {x}", rr[(i, j)]);
+                assert!(
+                    (rr[(i, j)] - x).abs() < tol,
+                    "R(t={key})({i},{j}): {} vs {x}",
+                    rr[(i, j)]
+                );
             }
         }
     }

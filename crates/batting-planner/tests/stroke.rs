@@ -17,8 +17,14 @@ fn commanded_motion_is_continuous_and_meets_the_impact() {
         let s0 = m.eval(0.0).unwrap();
         assert!((s0.position - req.paddle.position).norm() < 1e-12, "{name}");
         assert!((s0.velocity - req.paddle.velocity).norm() < 1e-12, "{name}");
-        assert!((s0.angular_velocity - req.paddle.angular_velocity).norm() < 1e-9, "{name}");
-        assert!((s0.orientation.matrix() - req.paddle.orientation.matrix()).norm() < 1e-10, "{name}");
+        assert!(
+            (s0.angular_velocity - req.paddle.angular_velocity).norm() < 1e-9,
+            "{name}"
+        );
+        assert!(
+            (s0.orientation.matrix() - req.paddle.orientation.matrix()).norm() < 1e-10,
+            "{name}"
+        );
         // Phase boundaries: position, velocity, orientation continuous; ω → 0 at the arc's end.
         for tb in [t_i - eps, t_i + delta] {
             let a = m.eval(tb - 1e-9).unwrap();
@@ -44,8 +50,14 @@ fn commanded_motion_is_continuous_and_meets_the_impact() {
         let d = n.dot(&(plan.impact.ball_position - plan.paddle.position));
         assert!((d - req.params.ball.r).abs() < 1e-12);
         // Predicted return lands on the target.
-        assert!((plan.checks.landing_position - req.target).norm() < 1e-8, "{name}");
-        assert!((plan.checks.landing_time - (t_i + req.flight_time)).abs() < 1e-8, "{name}");
+        assert!(
+            (plan.checks.landing_position - req.target).norm() < 1e-8,
+            "{name}"
+        );
+        assert!(
+            (plan.checks.landing_time - (t_i + req.flight_time)).abs() < 1e-8,
+            "{name}"
+        );
     }
 }
 
@@ -74,8 +86,15 @@ fn a_paddle_parked_in_the_balls_path_is_early_contact() {
     });
     let req = sc.to_request().unwrap();
     match plan(&req) {
-        Err(Error::EarlyContact { time, lead, penetration }) => {
-            assert!(time < 0.04 && lead > 0.4 && penetration > 0.0, "{time} {lead} {penetration}");
+        Err(Error::EarlyContact {
+            time,
+            lead,
+            penetration,
+        }) => {
+            assert!(
+                time < 0.04 && lead > 0.4 && penetration > 0.0,
+                "{time} {lead} {penetration}"
+            );
         }
         other => panic!("expected EarlyContact, got {other:?}"),
     }
