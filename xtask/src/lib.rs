@@ -10,6 +10,8 @@
 //! (`p_P^i = p_B^i − r n`). The protocol of Sec. 6.2 gives the ball's state at the impact,
 //! so its state at t = 0 is found by flying that state backward for t_i.
 
+pub mod figures;
+
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 

@@ -11,6 +11,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 
 const USAGE: &str = "usage: cargo xtask reproduce-tables [--json FILE] [--repetitions N]
+       cargo xtask figures --out DIR
   --json FILE        also write the numbers as JSON to FILE
   --repetitions N    plans per row for the backward stage's median time t_c (default 200)
 The reference files are read from <repo>/../shared/reference (override: BATTING_SHARED_DIR).";
@@ -29,6 +30,7 @@ fn run() -> Result<()> {
     let mut args = std::env::args().skip(1);
     match args.next().as_deref() {
         Some("reproduce-tables") => {}
+        Some("figures") => return xtask::figures::main(args),
         Some("-h" | "--help") => {
             println!("{USAGE}");
             return Ok(());

@@ -61,6 +61,9 @@ and output excluded). Build with --release for meaningful times."
     /// Print the JSON Schema of the scenario and of each output (with --json), or a list of
     /// their fields with units.
     Schema(SchemaArgs),
+    /// Draw the paper's figure panels (Figures 3-6) for the scenario as SVG files: paths of
+    /// ball and paddle, the ball under Liu's plan and ours, the paddle's speeds and cost gap.
+    Plot(crate::plot_cmd::PlotArgs),
 }
 
 /// Options every subcommand takes.

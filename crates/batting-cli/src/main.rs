@@ -3,7 +3,7 @@
 //! flight (eq. 8), reset-map inverse (eqs. 9-10) and the paddle's minimum-acceleration
 //! trajectory on SE(3) (eqs. 12-16).
 //!
-//! Subcommands: `plan`, `simulate`, `bench`, `schema`; each prints a readable summary, or
+//! Subcommands: `plan`, `simulate`, `bench`, `schema`, `plot` (SVG figures); each prints a readable summary, or
 //! one JSON object with `--json`. On any failure stdout stays empty, stderr gets one line
 //! `batting: error: <message>` naming the field or the physical reason, and the exit status
 //! is 2 (usage, file, parse or field error) or 1 (no plan exists, a solver failed, or the
@@ -13,6 +13,7 @@ mod alloc;
 mod bench;
 mod cli;
 mod input;
+mod plot_cmd;
 mod schema;
 mod text;
 
@@ -108,6 +109,7 @@ fn run(cli: Cli) -> Result<String, Failure> {
             let out = bench::run(&req, a.iterations, || ALLOCATOR.allocations())?;
             render(a.common.json, &out, text::bench)
         }
+        Command::Plot(a) => plot_cmd::run(&a.file, &a.out),
         Command::Schema(a) => {
             if a.common.json {
                 render(true, &schema::schema(a.which), |_| String::new())
@@ -176,7 +178,7 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => fail(&Failure::usage(
-                    "a subcommand is required: plan, simulate, bench or schema (see `batting --help`)",
+                    "a subcommand is required: plan, simulate, bench, schema or plot (see `batting --help`)",
                 )),
                 _ => {
                     // clap's message spans lines (the missing arguments, a tip, the usage):

@@ -34,3 +34,5 @@ pub use params::PlannerParameters;
 pub use planner::{Plan, plan};
 pub use scenario::{PlanRequest, Scenario};
 pub use simulate::{SimulationReport, simulate};
+#[cfg(feature = "figures")]
+pub mod figures;
