@@ -47,9 +47,6 @@ pub const KINK_SEARCH: Options = Options {
     max_steps: 20_000,
 };
 
-/// Iteration cap of the crossing-time search (regula falsi, Illinois variant), far more
-/// than the ≈ 50 halvings from a step length to 1 ulp.
-const LOCATE_MAX_ITER: usize = 100;
 
 /// The kink function `d = v_x ω_y − v_y ω_x` of a state whose velocity is `y[3..6]`.
 fn kink_function<const N: usize>(y: &SVector<f64, N>, w: &Vector3<f64>) -> f64 {
@@ -70,39 +67,12 @@ fn add_stats(total: &mut Stats, s: &Stats) {
 /// The crossing time of `d` on a step's dense output, by the Illinois variant of regula
 /// falsi, to the resolution of `t`.
 fn locate(seg: &DenseSegment<6>, w: &Vector3<f64>, g0: f64, g1: f64) -> f64 {
-    let (mut a, mut b) = (seg.t0, seg.t1());
-    let (mut fa, mut fb) = (g0, g1);
-    let mut side = 0i8;
-    for _ in 0..LOCATE_MAX_ITER {
-        let tol = 4.0 * f64::EPSILON * a.abs().max(b.abs()).max(1.0);
-        if (b - a).abs() <= tol {
-            break;
-        }
-        let mut c = (a * fb - b * fa) / (fb - fa);
-        if !c.is_finite() || (c - a) * (c - b) >= 0.0 {
-            c = 0.5 * (a + b);
-        }
-        let fc = kink_function(&seg.eval(c), w);
-        if fc == 0.0 {
-            return c;
-        }
-        if (fc > 0.0) == (fb > 0.0) {
-            b = c;
-            fb = fc;
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
-        } else {
-            a = c;
-            fa = fc;
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
-        }
-    }
-    0.5 * (a + b)
+    // To the resolution of t (a few ulp), which rk45's shared locator reaches within its
+    // iteration cap.
+    let tol = 4.0 * f64::EPSILON * seg.t0.abs().max(seg.t1().abs()).max(1.0);
+    seg.locate_crossing((seg.t0, g0), (seg.t1(), g1), tol, |_, y| {
+        kink_function(y, w)
+    })
 }
 
 /// The kink crossing times of the flight from `(t0, p, v)` to `t_end` (either direction),

@@ -240,42 +240,7 @@ fn locate(
     gb: f64,
     g: impl Fn(&SVector<f64, 6>) -> f64,
 ) -> f64 {
-    let (mut a, mut b, mut fa, mut fb) = (a, b, ga, gb);
-    if fb == 0.0 {
-        return b;
-    }
-    let mut side = 0i8;
-    // Regula falsi with the Illinois halving converges superlinearly; 200 iterations is far
-    // beyond what a bracket of one step needs, and ends the loop whatever happens.
-    for _ in 0..200 {
-        if (b - a).abs() <= EVENT_TIME_TOLERANCE {
-            break;
-        }
-        let mut c = (a * fb - b * fa) / (fb - fa);
-        if !c.is_finite() || (c - a) * (c - b) > 0.0 {
-            c = 0.5 * (a + b);
-        }
-        let fc = g(&seg.eval(c));
-        if fc == 0.0 {
-            return c;
-        }
-        if (fc > 0.0) == (fb > 0.0) {
-            b = c;
-            fb = fc;
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
-        } else {
-            a = c;
-            fa = fc;
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
-        }
-    }
-    b
+    seg.locate_crossing((a, ga), (b, gb), EVENT_TIME_TOLERANCE, |_, y| g(y))
 }
 
 /// Whether a centre at `p` crossing the net plane hits the net: `y` within the net's span

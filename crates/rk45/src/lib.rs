@@ -713,43 +713,56 @@ fn locate<const N: usize>(
     g0: f64,
     g1: f64,
 ) -> f64 {
-    let (mut a, mut b) = (seg.t0, seg.t1());
-    let (mut fa, mut fb) = (g0, g1);
-    if fb == 0.0 {
-        // The crossing is exactly at the end; find whether it is earlier still.
-        return b;
-    }
-    let mut side = 0i8;
-    for _ in 0..EVENT_MAX_ITER {
-        if (b - a).abs() <= EVENT_TIME_TOLERANCE {
-            break;
+    seg.locate_crossing((seg.t0, g0), (seg.t1(), g1), EVENT_TIME_TOLERANCE, g)
+}
+
+impl<const N: usize> DenseSegment<N> {
+    /// The zero of `g(t, y(t))` on the dense output between `a.0` and `b.0` (inside this
+    /// step), where `g` changes sign from `a.1` to `b.1`, by the Illinois variant of regula
+    /// falsi, until the bracket is shorter than `tol` (units of t; at most 200 iterations).
+    /// Returns the bracket's end on the far side of the crossing, where `g` has its new sign.
+    pub fn locate_crossing(
+        &self,
+        a: (f64, f64),
+        b: (f64, f64),
+        tol: f64,
+        g: impl Fn(f64, &SVector<f64, N>) -> f64,
+    ) -> f64 {
+        let ((mut a, mut fa), (mut b, mut fb)) = (a, b);
+        if fb == 0.0 {
+            return b;
         }
-        let mut c = (a * fb - b * fa) / (fb - fa);
-        if !c.is_finite() || (c - a) * (c - b) > 0.0 {
-            c = 0.5 * (a + b);
-        }
-        let fc = g(c, &seg.eval(c));
-        if fc == 0.0 {
-            return c;
-        }
-        if (fc > 0.0) == (fb > 0.0) {
-            b = c;
-            fb = fc;
-            if side == 1 {
-                fa *= 0.5;
+        let mut side = 0i8;
+        for _ in 0..EVENT_MAX_ITER {
+            if (b - a).abs() <= tol {
+                break;
             }
-            side = 1;
-        } else {
-            a = c;
-            fa = fc;
-            if side == -1 {
-                fb *= 0.5;
+            let mut c = (a * fb - b * fa) / (fb - fa);
+            if !c.is_finite() || (c - a) * (c - b) >= 0.0 {
+                c = 0.5 * (a + b);
             }
-            side = -1;
+            let fc = g(c, &self.eval(c));
+            if fc == 0.0 {
+                return c;
+            }
+            if (fc > 0.0) == (fb > 0.0) {
+                b = c;
+                fb = fc;
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            } else {
+                a = c;
+                fa = fc;
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            }
         }
+        b
     }
-    // The bracket's end on the far side of the crossing: g has its new sign there.
-    b
 }
 
 #[cfg(test)]
