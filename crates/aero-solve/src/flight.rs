@@ -47,7 +47,6 @@ pub const KINK_SEARCH: Options = Options {
     max_steps: 20_000,
 };
 
-
 /// The kink function `d = v_x ω_y − v_y ω_x` of a state whose velocity is `y[3..6]`.
 fn kink_function<const N: usize>(y: &SVector<f64, N>, w: &Vector3<f64>) -> f64 {
     y[3] * w.y - y[4] * w.x

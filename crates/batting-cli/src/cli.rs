@@ -64,6 +64,13 @@ and output excluded). Build with --release for meaningful times."
     /// Draw the paper's figure panels (Figures 3-6) for the scenario as SVG files: paths of
     /// ball and paddle, the ball under Liu's plan and ours, the paddle's speeds and cost gap.
     Plot(crate::plot_cmd::PlotArgs),
+    /// Plan and simulate the stroke for each ball of a JSON array of incoming balls (in
+    /// parallel), with one impact selection and target; one line per ball and a summary.
+    Batch(crate::batch_cmd::BatchArgs),
+    /// Monte Carlo robustness study: perturb what the planner is told (the ball's state,
+    /// optionally drag, lift and restitution), plan from it, simulate the true ball, and
+    /// report the landing-error distribution for methods full and liu with both contact models.
+    Robustness(crate::robustness_cmd::RobustnessArgs),
 }
 
 /// Options every subcommand takes.

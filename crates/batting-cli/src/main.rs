@@ -3,17 +3,20 @@
 //! flight (eq. 8), reset-map inverse (eqs. 9-10) and the paddle's minimum-acceleration
 //! trajectory on SE(3) (eqs. 12-16).
 //!
-//! Subcommands: `plan`, `simulate`, `bench`, `schema`, `plot` (SVG figures); each prints a readable summary, or
+//! Subcommands: `plan`, `simulate`, `bench`, `schema`, `plot` (SVG figures), `batch` (many
+//! balls), `robustness` (Monte Carlo under noise); each prints a readable summary, or
 //! one JSON object with `--json`. On any failure stdout stays empty, stderr gets one line
 //! `batting: error: <message>` naming the field or the physical reason, and the exit status
 //! is 2 (usage, file, parse or field error) or 1 (no plan exists, a solver failed, or the
 //! output could not be written).
 
 mod alloc;
+mod batch_cmd;
 mod bench;
 mod cli;
 mod input;
 mod plot_cmd;
+mod robustness_cmd;
 mod schema;
 mod text;
 
@@ -110,6 +113,8 @@ fn run(cli: Cli) -> Result<String, Failure> {
             render(a.common.json, &out, text::bench)
         }
         Command::Plot(a) => plot_cmd::run(&a.file, &a.out),
+        Command::Batch(a) => batch_cmd::run(&a),
+        Command::Robustness(a) => robustness_cmd::run(&a),
         Command::Schema(a) => {
             if a.common.json {
                 render(true, &schema::schema(a.which), |_| String::new())
@@ -178,7 +183,7 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => fail(&Failure::usage(
-                    "a subcommand is required: plan, simulate, bench, schema or plot (see `batting --help`)",
+                    "a subcommand is required: plan, simulate, bench, schema, plot, batch or robustness (see `batting --help`)",
                 )),
                 _ => {
                     // clap's message spans lines (the missing arguments, a tip, the usage):

@@ -1,6 +1,7 @@
 //! Ball–paddle geometry: the distance between the ball and the paddle disc, and the check
 //! that the planned stroke does not meet the incoming ball early.
 
+use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::{BallState, FlightOptions, FullModel};
 use nalgebra::Vector3;
 use rk45::{DenseSegment, Stepper};
@@ -121,7 +122,6 @@ pub fn early_contact_clearance(
     motion: &PaddleMotion,
 ) -> Result<Clearance, Error> {
     let (tb0, s0) = ball_start;
-    let t_lo = tb0.max(motion.trajectory.t_a());
     let t_hi = motion.arc_end();
     let path = BallPath::new(
         &params.ball,
@@ -130,9 +130,32 @@ pub fn early_contact_clearance(
         t_hi.max(*tb0),
         &FlightOptions::planning(),
     )?;
+    clearance_along(params, *tb0, |t| Ok(path.eval(t).position), motion)
+}
+
+/// [`early_contact_clearance`] for a ball on a hybrid path through table bounces (built
+/// from the ball's known start to at least t_i − ε).
+pub fn early_contact_clearance_on_path(
+    params: &PlannerParameters,
+    path: &HybridPath,
+    motion: &PaddleMotion,
+) -> Result<Clearance, Error> {
+    clearance_along(params, path.t0(), |t| Ok(path.eval(t)?.position), motion)
+}
+
+/// The clearance check for a ball known from `tb0` (s) on, whose centre at `t` is
+/// `position_at(t)`.
+fn clearance_along(
+    params: &PlannerParameters,
+    tb0: f64,
+    position_at: impl Fn(f64) -> Result<Vector3<f64>, Error>,
+    motion: &PaddleMotion,
+) -> Result<Clearance, Error> {
+    let t_lo = tb0.max(motion.trajectory.t_a());
+    let t_hi = motion.arc_end();
     let gap = |t: f64| -> Result<f64, Error> {
         let pose = motion.eval(t)?;
-        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &path.eval(t).position);
+        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &position_at(t)?);
         Ok(dist - params.ball.r)
     };
     if t_hi <= t_lo {

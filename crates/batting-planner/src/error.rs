@@ -29,6 +29,29 @@ pub enum Error {
         /// How deep the ball would overlap the disc at its worst sample, m.
         penetration: f64,
     },
+    /// The incoming ball cannot be struck under the impact selection's rules (issue 7): it
+    /// hits the net, misses the table, bounces twice on our half, ...
+    #[error("unreturnable ball: {reason}")]
+    Unreturnable {
+        /// Why, with the time and place.
+        reason: crate::impact::UnreturnableReason,
+    },
+    /// The plan exceeds one of the scenario's `paddle_limits`.
+    #[error(
+        "infeasible plan: the paddle's peak {quantity} is {peak:.4} {} at t = {time:.4} s, \
+         above paddle_limits.{} = {limit} {}",
+        .quantity.unit(), .quantity.key(), .quantity.unit()
+    )]
+    Infeasible {
+        /// Which quantity.
+        quantity: crate::impact::LimitedQuantity,
+        /// Its peak over the commanded motion up to t_i + δ (unit of the quantity).
+        peak: f64,
+        /// The limit (same unit).
+        limit: f64,
+        /// When the peak occurs, s.
+        time: f64,
+    },
     /// A fixed-capacity buffer of the planner is too small for this request.
     #[error("capacity exceeded: {what} needs more than {capacity} entries")]
     Capacity {

@@ -328,7 +328,7 @@ pub fn scenario_from_impact_state(
             position_sigma: None,
             velocity_sigma: None,
         },
-        impact: ImpactSpec { time: impact_time },
+        impact: ImpactSpec::at_time(impact_time),
         target: TargetSpec {
             position: a(target),
             flight_time,
@@ -341,6 +341,7 @@ pub fn scenario_from_impact_state(
         contact: None,
         method: None,
         parameters: None,
+        paddle_limits: None,
     })
 }
 

@@ -19,6 +19,17 @@ pub(crate) fn forward_track(
     Ok(((pred.fit.time, pred.fit.state), pred.state))
 }
 
+/// The track fit alone: the fitted state at the last measurement, on the track's clock.
+pub(crate) fn fit_track(
+    params: &ball_dynamics::Parameters,
+    points: &[aero_solve::Measurement],
+    spin: Vector3<f64>,
+    sigmas: (f64, f64),
+) -> Result<(f64, BallState), Error> {
+    let fit = aero_solve::fit_track(params, points, &spin, &track_options(sigmas))?;
+    Ok((fit.time, fit.state))
+}
+
 /// The track fit's options for measurement noise (m, m/s).
 pub(crate) fn track_options(sigmas: (f64, f64)) -> aero_solve::TrackOptions {
     aero_solve::TrackOptions::new(sigmas.0, sigmas.1)
@@ -41,18 +52,23 @@ fn request(
     }
 }
 
-/// Eq. (8) in the full model: v⁺ and ω⁺.
-pub(crate) fn backward_full(
+/// Eq. (8) in the full model: v⁺ and ω⁺, stopped at the landing error
+/// `landing_tolerance` (m; the default of `aero-solve` is 1e-9).
+pub(crate) fn backward_full_to(
     p: &PlannerParameters,
     impact: &BallState,
     target: &Vector3<f64>,
     flight_time: f64,
     spin_yz: (f64, f64),
+    landing_tolerance: f64,
 ) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
     let sol = aero_solve::backward(
         &p.ball,
         &request(impact, target, flight_time, spin_yz),
-        &aero_solve::BackwardOptions::default(),
+        &aero_solve::BackwardOptions {
+            landing_tolerance,
+            ..aero_solve::BackwardOptions::default()
+        },
     )?;
     Ok((sol.velocity_after, sol.spin_after))
 }

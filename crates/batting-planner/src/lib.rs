@@ -11,16 +11,25 @@
 //! 4. the paddle's minimum-acceleration trajectory on SE(3), eqs. (12)-(16), over
 //!    [0, t_i − ε], then the stroke timing of Sec. 6.3 (`se3-geodesic`, [`stroke`]).
 //!
+//! The impact is chosen by [`impact`] (issue 7): at the paper's fixed t_i, at the first
+//! crossing of a plane x = const, or inside a workspace box where an objective of the stroke
+//! is least — on the incoming ball's hybrid path through its table bounces
+//! (`ball-dynamics`), with a typed reason when the ball cannot be returned (net, missed
+//! table, two bounces on our half, ...) and optional paddle limits.
+//!
 //! The plan checks itself (its predicted return in the full model, and no early contact of
-//! the paddle with the incoming ball), and [`simulate`] flies the ball against the commanded
-//! paddle motion to measure what the paper's tables measure.
+//! the paddle with the incoming ball), and [`simulate()`] flies the ball (through its bounces)
+//! against the commanded paddle motion to measure what the paper's tables measure.
+//! [`batch`] plans and simulates many balls (the library side of `batting batch`).
 //!
 //! Scenario and output types ([`scenario`], [`output`]) are a public interface: SI units,
 //! the paper's world frame, the paddle's angular velocity in its body frame.
 #![deny(missing_docs)]
 
+pub mod batch;
 pub mod contact;
 mod error;
+pub mod impact;
 mod layers;
 pub mod output;
 pub mod params;
@@ -36,3 +45,4 @@ pub use scenario::{PlanRequest, Scenario};
 pub use simulate::{SimulationReport, simulate};
 #[cfg(feature = "figures")]
 pub mod figures;
+pub mod robustness;

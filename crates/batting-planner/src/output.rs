@@ -72,6 +72,21 @@ pub struct ImpactOut {
     pub ball_spin_after: [f64; 3],
 }
 
+impl ImpactOut {
+    /// The impact of a plan.
+    pub fn from_plan(plan: &Plan) -> Self {
+        let i = &plan.impact;
+        Self {
+            time: i.time,
+            ball_position: v3(&i.ball_position),
+            ball_velocity_before: v3(&i.ball_velocity_before),
+            ball_spin_before: v3(&i.ball_spin_before),
+            ball_velocity_after: v3(&i.ball_velocity_after),
+            ball_spin_after: v3(&i.ball_spin_after),
+        }
+    }
+}
+
 /// The paddle at t_i.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PaddleOut {

@@ -3,13 +3,15 @@
 
 use std::time::Instant;
 
+use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::{BallState, FlightOptions, StopReason, Stops, table};
 use nalgebra::{Rotation3, Vector3};
 use rk45::Direction;
 
-use crate::scenario::{BallSource, ContactModel, Method, PlanRequest};
+use crate::impact::{ImpactSelection, UnreturnableReason};
+use crate::scenario::{BallSource, ContactModel, Method, Objective, PlanRequest};
 use crate::stroke::PaddleMotion;
-use crate::{Error, layers};
+use crate::{Error, impact, layers};
 
 /// The ball at the impact, before and after.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,42 +95,56 @@ fn micros(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e6
 }
 
-/// Plans a stroke. Allocates nothing on the heap.
-pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
-    let t_start = Instant::now();
+/// The stages after the forward solution, at one impact time and ball state: the
+/// post-impact velocity, the paddle at the impact and its commanded motion.
+pub(crate) struct Stroke {
+    /// v⁺, m/s.
+    pub(crate) v_after: Vector3<f64>,
+    /// The reset-map inverse's paddle.
+    pub(crate) paddle: reset_map::PaddleSolution,
+    /// The commanded motion.
+    pub(crate) motion: PaddleMotion,
+    /// Stage times (backward, reset inverse, trajectory), µs.
+    pub(crate) times: [f64; 3],
+}
+
+/// The landing tolerance of the backward solutions inside the workspace search, m.
+///
+/// The search compares strokes at different impact times, and its objective (J, or the
+/// peak speed) depends on v⁺ smoothly: a landing error δp changes v⁺ by about δp / T and
+/// the paddle's velocity by less (eq. 9a), so at 1e-3 m (T = 0.6 s, |v_P| ≈ 3 m/s) the
+/// objective is off by a relative ≲ 1e-3 — and smoothly in t_i, since every candidate
+/// takes the same Newton step from Liu's guess. From that guess (centimetres off) one step
+/// lands within a millimetre (a real serve: 3.3e-4 m, then 7e-9 m; the Sec. 6.1 request:
+/// 4.1 cm, 8.1e-5 m, 4.7e-10 m; `aero-solve` docs), so each candidate costs one residual
+/// and one Jacobian flight instead of three of each (15 against 44 µs). The chosen stroke
+/// is then solved again to the default 1e-9 m.
+pub const SEARCH_LANDING_TOLERANCE: f64 = 1e-3;
+
+/// Backward solution (8), reset-map inverse (9)-(10) and the paddle trajectory (12)-(16)
+/// for the ball in `impact_state` at `t_i`; the full backward solution stops at the landing
+/// error `landing_tolerance` (m).
+pub(crate) fn stroke(
+    req: &PlanRequest,
+    impact_state: &BallState,
+    t_i: f64,
+    landing_tolerance: f64,
+) -> Result<Stroke, Error> {
     let p = &req.params;
-    let opts = FlightOptions::planning();
-    let t_i = req.impact_time;
-
-    // Forward solution, eq. (7): the ball's state at the impact.
-    let t0 = Instant::now();
-    let (ball_start, impact_state) = match &req.ball {
-        BallSource::State(s) => {
-            // Direct integration (eq. 7 with one exact measurement has it as its minimiser).
-            let at_impact = aero_solve::forward_from_state(&p.ball, s, t_i)?;
-            ((0.0, *s), at_impact)
-        }
-        BallSource::Track {
-            points,
-            spin,
-            sigmas,
-        } => layers::forward_track(&p.ball, points, *spin, *sigmas, t_i)?,
-    };
-    let forward_us = micros(t0);
-
     // Backward solution, eq. (8): the post-impact velocity (and the spin it implies).
     let t0 = Instant::now();
     let (v_after, _spin_after) = match req.method {
-        Method::Full => layers::backward_full(
+        Method::Full => layers::backward_full_to(
             p,
-            &impact_state,
+            impact_state,
             &req.target,
             req.flight_time,
             req.spin_after_yz,
+            landing_tolerance,
         )?,
         Method::Liu => layers::backward_liu(
             p,
-            &impact_state,
+            impact_state,
             &req.target,
             req.flight_time,
             req.spin_after_yz,
@@ -174,15 +190,121 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     let trajectory = se3_geodesic::plan(&start, &end, 0.0, t_b, &se3_geodesic::Options::default())?;
     let trajectory_us = micros(t0);
 
-    let motion = PaddleMotion {
-        trajectory,
-        impact_time: t_i,
-        impact_position,
-        impact_velocity: paddle.velocity,
-        impact_orientation: paddle.orientation,
-        delta: p.delta,
-        decay_rate: p.paddle_decay_rate,
+    Ok(Stroke {
+        v_after,
+        paddle,
+        motion: PaddleMotion {
+            trajectory,
+            impact_time: t_i,
+            impact_position,
+            impact_velocity: paddle.velocity,
+            impact_orientation: paddle.orientation,
+            delta: p.delta,
+            decay_rate: p.paddle_decay_rate,
+        },
+        times: [backward_us, reset_us, trajectory_us],
+    })
+}
+
+/// The backward solution's default landing tolerance, m (`aero-solve`: 1e-9).
+fn full_landing_tolerance() -> f64 {
+    aero_solve::BackwardOptions::default().landing_tolerance
+}
+
+/// The objective of the workspace selection for a stroke.
+fn objective_value(objective: Objective, stroke: &Stroke) -> Result<f64, Error> {
+    Ok(match objective {
+        Objective::Cost => stroke.motion.trajectory.weighted_cost(),
+        Objective::PeakSpeed => impact::peak_speed(&stroke.motion)?.value,
+    })
+}
+
+/// Plans a stroke. Allocates nothing on the heap.
+///
+/// The forward solution (7) flies the ball through its table bounces when it has any
+/// before the impact ([`HybridPath`]; a ball that does not bounce is flown directly, as in
+/// the paper); the impact is chosen as [`PlanRequest::impact`] says ([`crate::impact`]).
+/// The stage time `forward` includes the prediction and the impact selection (for the
+/// workspace selection, its whole search, whose backward solutions and trajectories are not
+/// counted again in the other stages).
+pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
+    let t_start = Instant::now();
+    let p = &req.params;
+    let opts = FlightOptions::planning();
+
+    // Forward solution, eq. (7): the ball's known start, then its state at the impact.
+    let t0 = Instant::now();
+    let (ball_start, direct_impact) = match (&req.ball, req.impact) {
+        (BallSource::State(s), _) => ((0.0, *s), None),
+        (
+            BallSource::Track {
+                points,
+                spin,
+                sigmas,
+            },
+            ImpactSelection::Time,
+        ) => {
+            let (start, at) =
+                layers::forward_track(&p.ball, points, *spin, *sigmas, req.impact_time)?;
+            (start, Some(at))
+        }
+        (
+            BallSource::Track {
+                points,
+                spin,
+                sigmas,
+            },
+            _,
+        ) => (layers::fit_track(&p.ball, points, *spin, *sigmas)?, None),
     };
+    // The trajectory runs over [0, t_i − ε] and the ball is known from ball_start on.
+    let earliest = ball_start.0.max(0.0) + p.epsilon;
+    let horizon = match req.impact {
+        ImpactSelection::Time => req.impact_time,
+        _ => ball_start.0 + impact::PREDICTION_HORIZON,
+    };
+    let path = HybridPath::new(&p.ball, ball_start.0, &ball_start.1, horizon, &opts)?;
+    let (t_i, impact_state, on_path) = match req.impact {
+        ImpactSelection::Time => {
+            let t_i = req.impact_time;
+            impact::check_time(&path, t_i)?;
+            if path.bounces().is_empty() {
+                // No bounce before t_i: the direct flight, as in the paper.
+                let at = match direct_impact {
+                    Some(at) => at,
+                    None => ball_dynamics::propagate(&p.ball, &ball_start.1, t_i, &opts)?.0,
+                };
+                (t_i, at, false)
+            } else {
+                (t_i, path.eval(t_i)?, true)
+            }
+        }
+        ImpactSelection::Plane { x, z_min } => {
+            let (t, at) = impact::select_plane(&path, x, z_min)?;
+            if t <= earliest {
+                return Err(UnreturnableReason::TooEarly { time: t, earliest }.into());
+            }
+            (t, at, true)
+        }
+        ImpactSelection::Workspace(ws) => {
+            let choice = impact::select_in_workspace(&path, &ws, earliest, |t| {
+                let at = path.eval(t)?;
+                let st = stroke(req, &at, t, SEARCH_LANDING_TOLERANCE)?;
+                objective_value(ws.objective, &st)
+            })?;
+            (choice.time, path.eval(choice.time)?, true)
+        }
+    };
+    let forward_us = micros(t0);
+
+    let st = stroke(req, &impact_state, t_i, full_landing_tolerance())?;
+    let Stroke {
+        v_after,
+        paddle,
+        motion,
+        times: [backward_us, reset_us, trajectory_us],
+    } = st;
+    let impact_position = motion.impact_position;
 
     let impact = ImpactPlan {
         time: t_i,
@@ -201,7 +323,11 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         req.target.z,
         &opts,
     )?;
-    let early_contact_clearance = crate::contact::early_contact_clearance(p, &ball_start, &motion)?;
+    let early_contact_clearance = if on_path {
+        crate::contact::early_contact_clearance_on_path(p, &path, &motion)?
+    } else {
+        crate::contact::early_contact_clearance(p, &ball_start, &motion)?
+    };
     if early_contact_clearance.clearance <= 0.0 {
         return Err(Error::EarlyContact {
             time: early_contact_clearance.time,
@@ -209,6 +335,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
             penetration: -early_contact_clearance.clearance,
         });
     }
+    impact::check_limits(&motion, &req.limits)?;
     let checks = PlanChecks {
         landing_position,
         landing_time,

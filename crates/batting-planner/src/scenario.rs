@@ -11,6 +11,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::Error;
+use crate::impact::{ImpactSelection, PaddleLimits, Workspace};
 use crate::params::{ParameterOverrides, PlannerParameters};
 
 /// A planning scenario.
@@ -37,6 +38,10 @@ pub struct Scenario {
     /// values of the `serra2016` preset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parameters: Option<ParameterOverrides>,
+    /// Limits of the paddle's motion up to t_i + delta; a plan that exceeds one fails as
+    /// infeasible. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paddle_limits: Option<PaddleLimitsSpec>,
 }
 
 /// The incoming ball: either `position`, `velocity` and `spin` (its state at t = 0), or
@@ -82,12 +87,94 @@ pub struct TrackPoint {
     pub velocity: Option<[f64; 3]>,
 }
 
-/// When to strike.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+/// When to strike: exactly one of `time`, `plane_x` or `workspace`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ImpactSpec {
-    /// The impact time t_i on the scenario's clock, s (> epsilon).
-    pub time: f64,
+    /// The impact time t_i on the scenario's clock, s (> epsilon): the paper's selection.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<f64>,
+    /// Strike at the first crossing of the plane x = plane_x (m) towards us, if the ball has
+    /// bounced exactly once on our half before it (bounces on the opponent's half before
+    /// that one allowed) and its centre is at z >= z_min there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plane_x: Option<f64>,
+    /// With `plane_x`: the lowest accepted centre height at the crossing, m (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_min: Option<f64>,
+    /// Strike inside a box, after the ball's bounce on our half, at the time that minimises
+    /// the objective.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub workspace: Option<WorkspaceSpec>,
+}
+
+impl ImpactSpec {
+    /// The paper's selection: strike at `t` (s).
+    pub fn at_time(t: f64) -> Self {
+        Self {
+            time: Some(t),
+            ..Self::default()
+        }
+    }
+
+    /// Strike at the first crossing of the plane `x` (m) towards us, centre at `z ≥ z_min`
+    /// (m; `None`: 0).
+    pub fn at_plane(x: f64, z_min: Option<f64>) -> Self {
+        Self {
+            plane_x: Some(x),
+            z_min,
+            ..Self::default()
+        }
+    }
+
+    /// Strike inside a box.
+    pub fn in_workspace(workspace: WorkspaceSpec) -> Self {
+        Self {
+            workspace: Some(workspace),
+            ..Self::default()
+        }
+    }
+}
+
+/// The workspace selection of the impact: a box for the ball's centre and what to minimise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceSpec {
+    /// Lower corner of the box, m (each component below `max`'s).
+    pub min: [f64; 3],
+    /// Upper corner of the box, m.
+    pub max: [f64; 3],
+    /// What to minimise. Default `"cost"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<Objective>,
+}
+
+/// What the workspace selection minimises over the admissible impact times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
+pub enum Objective {
+    /// The paddle trajectory's cost J, eq. (12).
+    #[default]
+    #[serde(rename = "cost")]
+    Cost,
+    /// The paddle's peak speed over its motion to the impact, m/s.
+    #[serde(rename = "peak_speed")]
+    PeakSpeed,
+}
+
+/// Limits of the paddle's motion; a plan that exceeds one is an infeasible-plan error. Each
+/// is optional (absent: unlimited) and, if given, finite and > 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PaddleLimitsSpec {
+    /// Largest paddle speed, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    /// Largest paddle acceleration, m/s².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_acceleration: Option<f64>,
+    /// Largest paddle angular speed, rad/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_angular_speed: Option<f64>,
 }
 
 /// The wanted return.
@@ -308,6 +395,12 @@ pub struct PlanRequest {
     pub method: Method,
     /// Parameters.
     pub params: PlannerParameters,
+    /// How the impact is chosen: at [`PlanRequest::impact_time`] ([`ImpactSelection::Time`],
+    /// the paper's), or on the ball's predicted path (issue 7). With the path selections
+    /// `impact_time` is unused (0) and the plan's `impact.time` is the chosen time.
+    pub impact: ImpactSelection,
+    /// Limits of the paddle's motion (default: none).
+    pub limits: PaddleLimits,
 }
 
 impl Scenario {
@@ -399,8 +492,8 @@ impl Scenario {
             }
         };
 
-        let impact_time = finite(self.impact.time, "impact.time")?;
-        if impact_time <= params.epsilon {
+        let (impact, impact_time) = self.impact.selection()?;
+        if impact == ImpactSelection::Time && impact_time <= params.epsilon {
             return Err(Error::InvalidField {
                 field: "impact.time",
                 reason: format!(
@@ -409,7 +502,7 @@ impl Scenario {
                 ),
             });
         }
-        if let BallSource::Track { points, .. } = &ball {
+        if let (BallSource::Track { points, .. }, ImpactSelection::Time) = (&ball, impact) {
             let last = points[points.len() - 1].time;
             if last > impact_time - params.epsilon {
                 return Err(Error::InvalidField {
@@ -450,6 +543,99 @@ impl Scenario {
             contact: self.contact.unwrap_or_default(),
             method: self.method.unwrap_or_default(),
             params,
+            impact,
+            limits: match &self.paddle_limits {
+                None => PaddleLimits::unlimited(),
+                Some(l) => l.limits()?,
+            },
+        })
+    }
+}
+
+impl ImpactSpec {
+    /// The validated selection, and the impact time for [`ImpactSelection::Time`] (0 for
+    /// the others, which choose it while planning).
+    pub fn selection(&self) -> Result<(ImpactSelection, f64), Error> {
+        if self.z_min.is_some() && self.plane_x.is_none() {
+            return Err(Error::InvalidField {
+                field: "impact.z_min",
+                reason: "applies only with impact.plane_x".into(),
+            });
+        }
+        match (self.time, self.plane_x, &self.workspace) {
+            (Some(t), None, None) => Ok((ImpactSelection::Time, finite(t, "impact.time")?)),
+            (None, Some(x), None) => {
+                let x = finite(x, "impact.plane_x")?;
+                let z_min = match self.z_min {
+                    Some(z) => finite(z, "impact.z_min")?,
+                    None => crate::impact::DEFAULT_Z_MIN,
+                };
+                Ok((ImpactSelection::Plane { x, z_min }, 0.0))
+            }
+            (None, None, Some(w)) => {
+                let min = finite3(&w.min, "impact.workspace.min")?;
+                let max = finite3(&w.max, "impact.workspace.max")?;
+                for k in 0..3 {
+                    if min[k] >= max[k] {
+                        return Err(Error::InvalidField {
+                            field: "impact.workspace",
+                            reason: format!(
+                                "min[{k}] = {} m must be below max[{k}] = {} m",
+                                min[k], max[k]
+                            ),
+                        });
+                    }
+                }
+                let objective = w.objective.unwrap_or_default();
+                Ok((
+                    ImpactSelection::Workspace(Workspace {
+                        min,
+                        max,
+                        objective,
+                    }),
+                    0.0,
+                ))
+            }
+            (time, plane_x, workspace) => {
+                let given: Vec<&str> = [
+                    time.map(|_| "time"),
+                    plane_x.map(|_| "plane_x"),
+                    workspace.as_ref().map(|_| "workspace"),
+                ]
+                .into_iter()
+                .flatten()
+                .collect();
+                Err(Error::InvalidField {
+                    field: "impact",
+                    reason: if given.is_empty() {
+                        "give exactly one of time, plane_x or workspace (none given)".into()
+                    } else {
+                        format!(
+                            "give exactly one of time, plane_x or workspace ({} given)",
+                            given.join(" and ")
+                        )
+                    },
+                })
+            }
+        }
+    }
+}
+
+impl PaddleLimitsSpec {
+    /// The validated limits (absent: unlimited).
+    pub fn limits(&self) -> Result<PaddleLimits, Error> {
+        let check = |x: Option<f64>, field: &'static str| match x {
+            None => Ok(f64::INFINITY),
+            Some(v) if v.is_finite() && v > 0.0 => Ok(v),
+            Some(v) => Err(Error::InvalidField {
+                field,
+                reason: format!("{v} must be finite and > 0"),
+            }),
+        };
+        Ok(PaddleLimits {
+            max_speed: check(self.max_speed, "paddle_limits.max_speed")?,
+            max_acceleration: check(self.max_acceleration, "paddle_limits.max_acceleration")?,
+            max_angular_speed: check(self.max_angular_speed, "paddle_limits.max_angular_speed")?,
         })
     }
 }

@@ -2,6 +2,7 @@
 //! plan's commanded motion, and the rebound happens where they actually meet. It measures
 //! what the seed paper's Sec. 6.1 and Tables 3-5 measure.
 
+use ball_dynamics::hybrid::{HybridPath, MAX_BOUNCES};
 use ball_dynamics::{BallState, FlightOptions, FullModel, table};
 use nalgebra::{SVector, Vector3};
 use rk45::{Control, Direction, Events, Options};
@@ -59,16 +60,21 @@ const CONTACT_HORIZON: f64 = 0.3;
 /// ball's path, and the contact event is detected by a sign change over each step.
 const SIM_MAX_STEP: f64 = 2e-3;
 
+/// The most flight arcs the simulated approach flies: the first, and one after each table
+/// bounce the ball's hybrid path holds.
+const MAX_SIM_ARCS: usize = MAX_BOUNCES + 1;
+
 /// Simulates the stroke of `plan` against the ball of `req` (for a track, the fitted state
 /// at its last measurement is taken as the truth).
+///
+/// The incoming ball flies through its table bounces: its hybrid path (`ball-dynamics`)
+/// gives the bounces before the contact horizon, and each flight arc between them (from the
+/// state leaving a bounce) is integrated with the paddle-contact event, until the paddle
+/// meets the ball. A ball that does not bounce is one arc, as before.
 pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Error> {
     let p = &req.params;
     let (t0, s0) = plan.ball_start;
     let motion = &plan.motion;
-    let model = FullModel {
-        params: p.ball,
-        spin: s0.spin,
-    };
     let r = p.ball.r;
     let events = Events {
         g: |t: f64, y: &SVector<f64, 6>| {
@@ -87,25 +93,53 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
         h_max: SIM_MAX_STEP,
         ..FlightOptions::planning().integrator
     };
-    let mut contact_pose = None;
     let t_end = plan.impact.time + p.delta + CONTACT_HORIZON;
-    let sol =
-        rk45::integrate_with_events(&model, t0, s0.to_vector(), t_end, &opts, &events, |hit| {
-            let Ok(pose) = motion.eval(hit.t) else {
-                return Control::Continue;
-            };
-            let c = Vector3::new(hit.y[0], hit.y[1], hit.y[2]);
-            let (_, d) = contact::distance_to_disc(&pose, p.paddle_radius, &c);
-            let n = pose.normal();
-            let rho = ((c - pose.position) - n * d).norm();
-            if rho <= p.paddle_radius {
-                contact_pose = Some(pose);
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        })?;
-    let (Some(hit), Some(pose)) = (sol.stopped_by, contact_pose) else {
+    // The arcs: the start, then the state leaving each bounce before t_end.
+    let mut arcs = [(t0, s0); MAX_SIM_ARCS];
+    let mut n_arcs = 1;
+    if t_end > t0 {
+        let path = HybridPath::new(&p.ball, t0, &s0, t_end, &FlightOptions::planning())?;
+        for b in path.bounces().iter().filter(|b| b.t < t_end) {
+            arcs[n_arcs] = (b.t, b.after);
+            n_arcs += 1;
+        }
+    }
+    let mut contact_pose = None;
+    let mut stopped = None;
+    let mut spin = s0.spin;
+    for k in 0..n_arcs {
+        let (ta, sa) = arcs[k];
+        let tb = if k + 1 < n_arcs { arcs[k + 1].0 } else { t_end };
+        if tb <= ta {
+            continue;
+        }
+        let model = FullModel {
+            params: p.ball,
+            spin: sa.spin,
+        };
+        let sol =
+            rk45::integrate_with_events(&model, ta, sa.to_vector(), tb, &opts, &events, |hit| {
+                let Ok(pose) = motion.eval(hit.t) else {
+                    return Control::Continue;
+                };
+                let c = Vector3::new(hit.y[0], hit.y[1], hit.y[2]);
+                let (_, d) = contact::distance_to_disc(&pose, p.paddle_radius, &c);
+                let n = pose.normal();
+                let rho = ((c - pose.position) - n * d).norm();
+                if rho <= p.paddle_radius {
+                    contact_pose = Some(pose);
+                    Control::Stop
+                } else {
+                    Control::Continue
+                }
+            })?;
+        if sol.stopped_by.is_some() {
+            stopped = sol.stopped_by;
+            spin = sa.spin;
+            break;
+        }
+    }
+    let (Some(hit), Some(pose)) = (stopped, contact_pose) else {
         return Ok(SimulationReport {
             outcome: Outcome::Miss,
             contact: None,
@@ -118,7 +152,7 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
             landed_on_opponent_court: false,
         });
     };
-    let before = BallState::from_vector(&hit.y, s0.spin);
+    let before = BallState::from_vector(&hit.y, spin);
     let n = pose.normal();
     // The reset map with the velocity of the paddle's material point at the contact.
     let contact_point = before.position - n * r;
