@@ -2,7 +2,12 @@
 //! files are, and reading them. The tests exercise `batting-planner`'s public API and the
 //! table reproduction of `xtask` on the seed paper's scenarios and on the independent
 //! moving-paddle reference; the command line is tested end to end in
-//! `crates/batting-cli/tests/`.
+//! `crates/batting-cli/tests/`. [`floats`] finds non-finite numbers in any output, and
+//! [`physical`] builds the random physical scenarios of the robustness tests.
+#![forbid(unsafe_code)]
+
+pub mod floats;
+pub mod physical;
 
 use std::path::PathBuf;
 

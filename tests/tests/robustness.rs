@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use batting_planner::output::{OutputOptions, PlanOutput, SimulationOutput};
 use batting_planner::{Scenario, plan, simulate};
+use e2e_tests::floats::non_finite_floats;
 use e2e_tests::reference_json;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
@@ -63,15 +64,6 @@ fn value() -> impl Strategy<Value = f64> {
     ]
 }
 
-fn all_finite(v: &Value) -> bool {
-    match v {
-        Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
-        Value::Array(a) => a.iter().all(all_finite),
-        Value::Object(o) => o.values().all(all_finite),
-        _ => true,
-    }
-}
-
 #[test]
 fn perturbed_scenarios_never_panic_and_ok_is_finite() {
     let bases = [
@@ -120,16 +112,12 @@ fn perturbed_scenarios_never_panic_and_ok_is_finite() {
                 "output of a valid plan failed: {:?}",
                 out.err()
             );
-            let out = serde_json::to_value(out.unwrap()).unwrap();
-            for k in ["impact", "paddle", "trajectory", "command"] {
-                prop_assert!(
-                    all_finite(&out[k]),
-                    "non-finite {k} in an Ok plan of {text}"
-                );
-            }
+            // Float by float on the structs: through JSON a NaN would become `null`.
+            let bad = non_finite_floats(&out.unwrap());
+            prop_assert!(bad.is_empty(), "non-finite {bad:?} in an Ok plan of {text}");
             if let Ok(r) = simulate(&req, &p) {
-                let s = serde_json::to_value(SimulationOutput::new(&r)).unwrap();
-                prop_assert!(all_finite(&s), "non-finite simulation of {text}");
+                let bad = non_finite_floats(&SimulationOutput::new(&r));
+                prop_assert!(bad.is_empty(), "non-finite simulation {bad:?} of {text}");
             }
             Ok(())
         })

@@ -9,6 +9,7 @@
 //! contact (`p_P^i = p_B^i`); C is ours, `"full"` with the radius-aware contact
 //! (`p_P^i = p_B^i − r n`). The protocol of Sec. 6.2 gives the ball's state at the impact,
 //! so its state at t = 0 is found by flying that state backward for t_i.
+#![forbid(unsafe_code)]
 
 pub mod figures;
 

@@ -4,6 +4,7 @@
 //! - `reproduce-tables [--json FILE] [--repetitions N]`: the seed paper's Sec. 6.1 example,
 //!   its Tables 3-5 and the moving-paddle reference, ours beside the printed values, as
 //!   Markdown on stdout; with `--json`, also the numbers as JSON in FILE.
+#![forbid(unsafe_code)]
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -320,7 +320,12 @@ fn normal_equations(
         let mut i = last;
         while i > 0 {
             let seg = stepper.step()?;
-            while i > 0 && track[i - 1].time >= seg.t1() {
+            // Once the flight has reached track[0].time, every measurement left lies in
+            // its last step. The time test alone would not do: the step's end t0 + h can
+            // round an ulp past t_end (t_end = −1e-6 s from 0.02 s does), and a finished
+            // stepper hands back the same step, so the loop would never end.
+            let done = stepper.is_done();
+            while i > 0 && (done || track[i - 1].time >= seg.t1()) {
                 i -= 1;
                 let t = track[i].time;
                 let y = if i == 0 || t == seg.t1() {

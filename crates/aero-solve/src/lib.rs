@@ -122,6 +122,7 @@
 //! Units SI, the paper's world frame (`ball-dynamics`). This crate knows nothing of paddles
 //! (beyond the spin rule it borrows from `reset-map`), trajectories or the planner; it does
 //! not check the table, the net or the robot's reach.
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 mod backward;

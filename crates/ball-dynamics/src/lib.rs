@@ -97,6 +97,7 @@
 //! assert!(stats.accepted_steps < 100);
 //! # Ok::<(), ball_dynamics::Error>(())
 //! ```
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 pub mod bounce;

@@ -8,6 +8,8 @@ pub const LENGTH: f64 = 2.74;
 pub const WIDTH: f64 = 1.525;
 /// Height of the table top, m (the world frame's z = 0).
 pub const TOP_Z: f64 = 0.0;
+/// Height of the floor, m: the table top is 0.76 m above it (ITTF Handbook, rule 2.1.3).
+pub const FLOOR_Z: f64 = -0.76;
 /// x of the net plane, m (half the length).
 pub const NET_X: f64 = 1.37;
 /// Net height above the table top, m.

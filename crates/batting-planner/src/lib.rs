@@ -24,6 +24,7 @@
 //!
 //! Scenario and output types ([`scenario`], [`output`]) are a public interface: SI units,
 //! the paper's world frame, the paddle's angular velocity in its body frame.
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 pub mod batch;

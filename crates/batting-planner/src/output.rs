@@ -17,6 +17,8 @@ pub const FORMAT_VERSION: u32 = 1;
 pub const TRAJECTORY_SAMPLES: usize = 101;
 /// Default rate of `command.samples`, Hz.
 pub const DEFAULT_COMMAND_RATE_HZ: f64 = 1000.0;
+/// The most command samples a plan output holds (a 1 kHz command over 200 s).
+pub const MAX_COMMAND_SAMPLES: usize = 200_000;
 /// The commanded motion runs until this long after t_i + δ, s.
 pub const COMMAND_TAIL: f64 = 0.1;
 
@@ -256,7 +258,18 @@ impl PlanOutput {
         }
         let t_end = plan.impact.time + plan.motion.delta + COMMAND_TAIL;
         let dt = 1.0 / opts.command_rate_hz;
-        let n = (t_end / dt).floor() as usize;
+        let n = (t_end / dt).floor();
+        if !(n.is_finite() && n < MAX_COMMAND_SAMPLES as f64) {
+            return Err(Error::InvalidField {
+                field: "parameters.delta",
+                reason: format!(
+                    "the commanded motion to t_i + delta + {COMMAND_TAIL} s = {t_end:e} s at \
+                     {} Hz needs {n:e} samples; at most {MAX_COMMAND_SAMPLES} are written",
+                    opts.command_rate_hz
+                ),
+            });
+        }
+        let n = n as usize;
         let mut cmd = Vec::with_capacity(n + 2);
         for k in 0..=n {
             let t = k as f64 * dt;

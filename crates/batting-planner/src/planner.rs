@@ -306,6 +306,19 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     } = st;
     let impact_position = motion.impact_position;
 
+    // A ball below the floor cannot be struck (it left the table long ago and fell).
+    if impact_state.position.z < table::FLOOR_Z + p.ball.r {
+        return Err(Error::InvalidField {
+            field: "impact.time",
+            reason: format!(
+                "the ball's centre is at z = {:.3} m at the impact, below the floor ({} m: the \
+                 table top is 0.76 m high)",
+                impact_state.position.z,
+                table::FLOOR_Z
+            ),
+        });
+    }
+
     let impact = ImpactPlan {
         time: t_i,
         ball_position: impact_state.position,
@@ -323,6 +336,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         req.target.z,
         &opts,
     )?;
+    check_descending_arrival(req, &v_after, landing_time, &landing_position, t_i)?;
     let early_contact_clearance = if on_path {
         crate::contact::early_contact_clearance_on_path(p, &path, &motion)?
     } else {
@@ -362,6 +376,41 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         timing,
         ball_start,
     })
+}
+
+/// How far the predicted landing may lie from the target for a full-model plan, m: the
+/// backward solution stops at 1e-9 m, and the check's flight (no kink splitting) differs
+/// from the solver's by a few nanometres; a landing further off means the return reached
+/// the target's height rising and came down elsewhere.
+pub const RETURN_CHECK_TOLERANCE: f64 = 1e-6;
+
+/// The wanted arrival must be the return's descent to the target's height, not a pass on
+/// the way up (the backward solution (8) only matches the position at t_i + T).
+fn check_descending_arrival(
+    req: &PlanRequest,
+    v_after: &Vector3<f64>,
+    landing_time: f64,
+    landing_position: &Vector3<f64>,
+    t_i: f64,
+) -> Result<(), Error> {
+    let rising = match req.method {
+        Method::Full => (landing_position - req.target).norm() > RETURN_CHECK_TOLERANCE,
+        // Liu's model (6c) is free fall vertically: v_z(T) = v_z⁺ − g T.
+        Method::Liu => v_after.z - req.params.ball.g * req.flight_time >= 0.0,
+    };
+    if rising {
+        return Err(Error::InvalidField {
+            field: "target.flight_time",
+            reason: format!(
+                "the return would pass the target's height rising at t_i + T = {:.3} s and come \
+                 down {:.3} m from the target at t = {landing_time:.3} s: no descending arrival \
+                 with this flight time",
+                t_i + req.flight_time,
+                (landing_position - req.target).norm()
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Flies a returned ball from `(t, state)` until its centre comes down to `z_land`:

@@ -242,6 +242,11 @@ pub enum Method {
     Liu,
 }
 
+/// The longest flight time after the impact the planner accepts, s: the plan's predicted
+/// return looks this far ahead (`planner::predict_return`), and a return takes well under
+/// a second.
+pub const MAX_FLIGHT_TIME: f64 = 3.0;
+
 /// Tolerance on ‖RᵀR − I‖_F within which an orientation is re-orthonormalised.
 pub const ORIENTATION_TOLERANCE: f64 = 1e-3;
 
@@ -516,10 +521,13 @@ impl Scenario {
         }
         let target = finite3(&self.target.position, "target.position")?;
         let flight_time = finite(self.target.flight_time, "target.flight_time")?;
-        if flight_time <= 0.0 {
+        if !(flight_time > 0.0 && flight_time <= MAX_FLIGHT_TIME) {
             return Err(Error::InvalidField {
                 field: "target.flight_time",
-                reason: format!("{flight_time} s must be > 0"),
+                reason: format!(
+                    "{flight_time} s must lie in (0, {MAX_FLIGHT_TIME}] s (the return is predicted \
+                     over at most {MAX_FLIGHT_TIME} s)"
+                ),
             });
         }
         let sy = finite(self.target.spin.y, "target.spin.y")?;

@@ -129,6 +129,7 @@
 //! checked against the other rows of (C) and `n·Δv > 0`; the coordinate-free form above
 //! needs none and never divides by `cos φ`. The crate's tests solve (10) that way as an
 //! independent check.
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 mod error;

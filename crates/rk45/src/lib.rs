@@ -30,6 +30,7 @@
 //! let sol = integrate(&f, 0.0, SVector::<f64, 1>::new(1.0), 1.0, &Options::default()).unwrap();
 //! assert!((sol.y[0] - (-1.0f64).exp()).abs() < 1e-8);
 //! ```
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 use nalgebra::SVector;

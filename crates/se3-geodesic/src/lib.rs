@@ -79,6 +79,7 @@
 //! assert!((s.angular_velocity - end.angular_velocity).norm() < 1e-10);
 //! assert!(traj.cost().rotational > 0.0);
 //! ```
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 mod collocation;
