@@ -84,6 +84,10 @@ pub struct BatchArgs {
         default_value_t = 0.0
     )]
     pub spin_z: f64,
+    /// Also draw where the balls were struck and where the returns landed (top view of the
+    /// table, coloured by outcome) as an SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
     /// Worker threads (default: rayon's, one per core). The output other than the timings
     /// is the same for any count.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
@@ -263,6 +267,33 @@ pub fn run(a: &BatchArgs) -> Result<String, Failure> {
         .map_err(|e| Failure::usage(format!("{}: {e}", a.file.display())))?;
     let results = run_all(&c, &records, a.threads)?;
     let summary = batch::summarize(&results);
+    if let Some(path) = &a.plot {
+        let points: Vec<batting_planner::figures::BatchPoint> = results
+            .iter()
+            .map(|r| batting_planner::figures::BatchPoint {
+                impact: r.impact.as_ref().map(|i| {
+                    nalgebra::Vector3::new(
+                        i.ball_position[0],
+                        i.ball_position[1],
+                        i.ball_position[2],
+                    )
+                }),
+                landing: r
+                    .landing_position
+                    .map(|p| nalgebra::Vector3::new(p[0], p[1], p[2])),
+                outcome: outcome_name(r.outcome).to_string(),
+            })
+            .collect();
+        batting_planner::figures::batch_landing_plot(
+            &points,
+            &format!(
+                "batch: {} balls, {} returned",
+                summary.balls, summary.returned
+            ),
+            path,
+        )
+        .map_err(|e| Failure::failed(format!("{}: {e}", path.display())))?;
+    }
     if a.common.json {
         batch::json_lines(&results, &summary).map_err(|e| Failure::failed(e.to_string()))
     } else {

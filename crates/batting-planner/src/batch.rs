@@ -279,6 +279,9 @@ pub struct BallResult {
     /// Wall-clock time of the plan call (prediction through bounces, impact selection and
     /// all stages), µs, whatever its outcome.
     pub plan_us: f64,
+    /// Where the simulated return landed, m (not in the JSON lines; for `--plot`).
+    #[serde(skip)]
+    pub landing_position: Option<[f64; 3]>,
     /// A stable code of the reason, for counting (not in the JSON): an
     /// [`crate::impact::UnreturnableReason::code`], a limit's key, or a failure's kind.
     #[serde(skip)]
@@ -305,15 +308,19 @@ pub fn run_ball(config: &BatchConfig, record: &BallRecord) -> BallResult {
     let t0 = Instant::now();
     let planned = plan(&req);
     let plan_us = t0.elapsed().as_secs_f64() * 1e6;
-    let result = |outcome, reason: Option<String>, code, impact, landing| BallResult {
-        id: record.id.clone(),
-        outcome,
-        reason,
-        impact,
-        landing_error_m: landing,
-        plan_us,
-        reason_code: code,
-    };
+    let result =
+        |outcome, reason: Option<String>, code, impact, landing: Option<(f64, [f64; 3])>| {
+            BallResult {
+                id: record.id.clone(),
+                outcome,
+                reason,
+                impact,
+                landing_error_m: landing.map(|l| l.0),
+                plan_us,
+                landing_position: landing.map(|l| l.1),
+                reason_code: code,
+            }
+        };
     let p = match planned {
         Ok(p) => p,
         Err(e) => {
@@ -337,7 +344,8 @@ pub fn run_ball(config: &BatchConfig, record: &BallRecord) -> BallResult {
             None,
             None,
             impact,
-            sim.landing_position_error,
+            sim.landing_position_error
+                .zip(sim.landing.map(|(_, p)| [p.x, p.y, p.z])),
         ),
         Ok(_) => result(
             BallOutcome::Failed,

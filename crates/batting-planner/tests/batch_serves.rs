@@ -230,6 +230,7 @@ fn percentiles_are_nearest_rank() {
         impact: None,
         landing_error_m: None,
         plan_us: us,
+        landing_position: None,
         reason_code: Some("x"),
     };
     let results: Vec<BallResult> = (1..=200).rev().map(|k| r(k as f64)).collect();
