@@ -179,13 +179,22 @@ fn plot_draws_the_struck_and_landed_balls() {
     let f = temp_file("batch-plot-balls", "json", BALLS);
     let svg = std::env::temp_dir().join(format!("batting-batch-plot-{}.svg", std::process::id()));
     let svg_s = svg.to_str().unwrap();
-    let run = batting(&["batch", &f, "--impact-plane", "-0.2", "--plot", svg_s], None);
+    let run = batting(
+        &["batch", &f, "--impact-plane", "-0.2", "--plot", svg_s],
+        None,
+    );
     assert_eq!(run.code, 0, "{}", run.stderr);
     let text = std::fs::read_to_string(&svg).unwrap();
-    assert!(text.trim_start().starts_with("<svg") || text.contains("<svg"), "not an SVG");
+    assert!(
+        text.trim_start().starts_with("<svg") || text.contains("<svg"),
+        "not an SVG"
+    );
     assert!(text.trim_end().ends_with("</svg>"));
     // One ball returned: its outcome is in the legend with one impact and one landing.
-    assert!(text.contains("returned: 1 stroke"), "legend missing the returned ball");
+    assert!(
+        text.contains("returned: 1 stroke"),
+        "legend missing the returned ball"
+    );
     assert!(text.contains("1 impacts, 1 landings") || text.contains("1 impact, 1 landing"));
     let _ = std::fs::remove_file(&svg);
 }
