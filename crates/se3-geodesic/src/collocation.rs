@@ -334,10 +334,12 @@ fn newton(
         }
         let scale = y.iter().flatten().fold(1.0f64, |m, x| m.max(x.abs()));
         let dn = amax(&delta);
-        // Damped step: halve until the residual does not grow (at most 30 halvings);
+        // Damped step: halve until the residual does not grow (at most 30 halvings while it
+        // is finite, MAX_HALVINGS in all);
         // small steps (the quadratic regime) are taken whole, as rounding then dominates
         // the residual.
         let mut lambda = 1.0;
+        let mut halvings = 0usize;
         let (y_new, r_new) = loop {
             let cand: Vec<[f64; M]> = y
                 .iter()
@@ -348,6 +350,17 @@ fn newton(
             let rcn = amax(&rc);
             if rcn.is_finite() && (rcn <= rn || dn * lambda <= 1e-6 * scale || lambda < 1e-9) {
                 break (cand, rc);
+            }
+            // A residual that stays non-finite would otherwise halve λ until it underflows
+            // (about 1075 evaluations): past 2^-64 the Newton direction is useless.
+            halvings += 1;
+            if halvings > MAX_HALVINGS {
+                return Err(Error::NotConverged {
+                    solver: "collocation",
+                    iterations: *total,
+                    residual: rn,
+                    tolerance: opts.collocation_tol,
+                });
             }
             lambda *= 0.5;
         };
@@ -365,6 +378,9 @@ fn newton(
         tolerance: opts.collocation_tol,
     })
 }
+
+/// The damped Newton step's halving cap.
+const MAX_HALVINGS: usize = 64;
 
 /// Whether the last three Chebyshev coefficients of every component are below
 /// `tol` relative to the component's largest coefficient (at least 1).
