@@ -72,6 +72,40 @@ fn backward_moving_paddle_lm(bencher: Bencher) {
     bencher.bench(|| backward(black_box(&params), black_box(&req), black_box(&opts)).unwrap());
 }
 
+/// A replan's backward solution: the Sec. 6.1 request with the impact point moved by
+/// 1.6 mm and its velocity by 4 mm/s (the closed loop's typical change between consecutive
+/// estimates), cold (Liu's guess), warm from the previous `v⁺`, and warm from the previous
+/// `v⁺` corrected by the previous Jacobian with chord steps (what the planner's replan
+/// does).
+fn replan_case() -> (BackwardRequest, aero_solve::BackwardSolution, Vector3<f64>) {
+    let params = Parameters::serra2016();
+    let first = backward(&params, &sec_6_1(), &BackwardOptions::default()).unwrap();
+    let mut req = sec_6_1();
+    let dp = Vector3::new(1.2e-3, -0.8e-3, 0.6e-3);
+    req.impact_position += dp;
+    req.velocity_before += Vector3::new(3e-3, -2e-3, 2e-3);
+    (req, first, dp)
+}
+
+#[divan::bench(args = ["cold", "previous", "corrected_chord"])]
+fn backward_replan_sec_6_1(bencher: Bencher, start: &str) {
+    let params = Parameters::serra2016();
+    let (req, first, dp) = replan_case();
+    let opts = match start {
+        "cold" => BackwardOptions::default(),
+        "previous" => BackwardOptions {
+            initial_guess: Some(first.velocity_after),
+            ..BackwardOptions::default()
+        },
+        _ => BackwardOptions {
+            initial_guess: Some(first.velocity_after - first.jacobian.lu().solve(&dp).unwrap()),
+            initial_jacobian: Some(first.jacobian),
+            ..BackwardOptions::default()
+        },
+    };
+    bencher.bench(|| backward(black_box(&params), black_box(&req), black_box(&opts)).unwrap());
+}
+
 #[divan::bench]
 fn liu_backward_sec_6_1(bencher: Bencher) {
     let params = Parameters::serra2016();

@@ -95,7 +95,26 @@ pub struct BackwardOptions {
     pub jacobian_integrator: rk45::Options,
     /// The iteration. Default [`Method::LevenbergMarquardt`].
     pub method: Method,
+    /// A warm start: the post-impact velocity `v⁺` (m/s) to start from instead of Liu's
+    /// closed form, e.g. the previous solution when replanning with a refined impact
+    /// state. Default `None` (Liu's guess, as the paper does). The guess is first flown
+    /// alone: if it already lands within `landing_tolerance` it is the answer (no
+    /// iteration); otherwise the iteration starts from it, and if that fails for any
+    /// reason the solve falls back to the cold start from Liu's guess (so at most twice
+    /// the work of a cold solve is done). [`BackwardSolution::warm_start`] says which.
+    pub initial_guess: Option<Vector3<f64>>,
+    /// With `initial_guess`: a Jacobian `∂p(T)/∂v⁺` (s) near it, e.g. the previous
+    /// solution's [`BackwardSolution::jacobian`]. The warm start then first takes chord
+    /// steps `v⁺ ← v⁺ − J⁻¹ (p(T) − p_B^d)` with it — residual flights only, no
+    /// variational flight — as long as each cuts the miss at least tenfold (at most
+    /// [`MAX_CHORD_STEPS`]); then the iteration goes on from the best point as without it.
+    /// A neighbouring solution's Jacobian differs by a relative ≈ |Δv⁺|/|v⁺|, so from a
+    /// guess micrometres off one chord step lands. Default `None`.
+    pub initial_jacobian: Option<Matrix3<f64>>,
 }
+
+/// Most chord steps of a warm start with [`BackwardOptions::initial_jacobian`].
+pub const MAX_CHORD_STEPS: usize = 3;
 
 impl Default for BackwardOptions {
     fn default() -> Self {
@@ -111,6 +130,8 @@ impl Default for BackwardOptions {
                 ..rk45::Options::default()
             },
             method: Method::LevenbergMarquardt,
+            initial_guess: None,
+            initial_jacobian: None,
         }
     }
 }
@@ -144,10 +165,34 @@ impl BackwardOptions {
                 reason: "must be > 0 m/s (infinity disables it)",
             });
         }
+        if let Some(v) = &self.initial_guess {
+            check_finite("initial_guess", v)?;
+        }
+        if let Some(j) = &self.initial_jacobian
+            && let Some(&value) = j.iter().find(|v| !v.is_finite())
+        {
+            return Err(Error::NonFiniteInput {
+                quantity: "initial_jacobian",
+                value,
+            });
+        }
         self.flight.integrator.validate()?;
         self.jacobian_integrator.validate()?;
         Ok(())
     }
+}
+
+/// What became of [`BackwardOptions::initial_guess`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum WarmStart {
+    /// No initial guess was given: the solve started from Liu's closed form.
+    #[default]
+    NotGiven,
+    /// The solve started from the initial guess and converged from it.
+    Converged,
+    /// The iteration from the initial guess failed; the answer is the cold solve's from
+    /// Liu's guess (the work counters include both attempts).
+    FellBack,
 }
 
 /// Work counters of a solve.
@@ -184,14 +229,18 @@ pub struct BackwardSolution {
     /// `|p(T) − p_B^d|`, m (≤ `BackwardOptions::landing_tolerance`).
     pub landing_error: f64,
     /// `∂p(T)/∂v⁺`, s, at the last iterate that needed one (one Newton step from the
-    /// answer, a relative difference of ≈ 1e-5 or less): the total derivative of the
+    /// answer, a relative difference of ≈ 1e-5 or less; when a warm start needed none,
+    /// `BackwardOptions::initial_jacobian` if given, else zero): the total derivative of the
     /// landing point with respect to the post-impact velocity, the spin rule included. Its
     /// inverse maps a landing tolerance to a velocity tolerance.
     pub jacobian: Matrix3<f64>,
-    /// Iterations (Jacobian evaluations) used.
+    /// Iterations (Jacobian evaluations) used: 0 when an initial guess already landed
+    /// within the tolerance. After a fall-back, those of the cold solve.
     pub iterations: usize,
-    /// Work counters.
+    /// Work counters (after a fall-back, of both attempts).
     pub stats: BackwardStats,
+    /// Whether an initial guess was given and what became of it.
+    pub warm_start: WarmStart,
 }
 
 /// The post-impact state of Liu's planner (the seed paper's "A"): closed form only.
@@ -409,7 +458,18 @@ impl<'a> Tracker<'a> {
             .is_some_and(|b| b.2 <= self.opts.landing_tolerance)
     }
 
-    fn finish(self, iterations: usize, capped: bool) -> Result<BackwardSolution, Error> {
+    /// The answer, or the error with the work done.
+    fn finish(
+        self,
+        iterations: usize,
+        capped: bool,
+    ) -> Result<BackwardSolution, (Error, BackwardStats)> {
+        let stats = self.stats;
+        self.finish_inner(iterations, capped)
+            .map_err(|e| (e, stats))
+    }
+
+    fn finish_inner(self, iterations: usize, capped: bool) -> Result<BackwardSolution, Error> {
         let tolerance = self.opts.landing_tolerance;
         match self.best {
             Some((v, end, miss)) if miss <= tolerance => Ok(BackwardSolution {
@@ -420,6 +480,7 @@ impl<'a> Tracker<'a> {
                 jacobian: self.jacobian,
                 iterations,
                 stats: self.stats,
+                warm_start: WarmStart::NotGiven,
             }),
             best => {
                 let residual = best.map_or(f64::INFINITY, |b| b.2);
@@ -525,10 +586,15 @@ impl LeastSquaresProblem<f64, U3, U3> for Problem<'_> {
     }
 }
 
-fn solve_lm(mut tracker: Tracker<'_>, x0: Vector3<f64>) -> Result<BackwardSolution, Error> {
-    let Some((miss, jacobian)) = tracker.jacobian(&x0) else {
+fn solve_lm(
+    mut tracker: Tracker<'_>,
+    x0: Vector3<f64>,
+    known_miss: Option<Vector3<f64>>,
+) -> Result<BackwardSolution, (Error, BackwardStats)> {
+    let Some((coarse_miss, jacobian)) = tracker.jacobian(&x0) else {
         return tracker.finish(0, false);
     };
+    let miss = known_miss.unwrap_or(coarse_miss);
     let max_iterations = tracker.opts.max_iterations;
     let problem = Problem {
         tracker: core::cell::RefCell::new(tracker),
@@ -553,10 +619,12 @@ fn solve_lm(mut tracker: Tracker<'_>, x0: Vector3<f64>) -> Result<BackwardSoluti
 fn solve_gauss_newton(
     mut tracker: Tracker<'_>,
     x0: Vector3<f64>,
-) -> Result<BackwardSolution, Error> {
-    let Some((mut miss, mut jac)) = tracker.jacobian(&x0) else {
+    known_miss: Option<Vector3<f64>>,
+) -> Result<BackwardSolution, (Error, BackwardStats)> {
+    let Some((coarse_miss, mut jac)) = tracker.jacobian(&x0) else {
         return tracker.finish(0, false);
     };
+    let mut miss = known_miss.unwrap_or(coarse_miss);
     let mut x = x0;
     let mut iterations = 1;
     loop {
@@ -601,7 +669,8 @@ fn solve_gauss_newton(
 /// `ω_y⁺`, `ω_z⁺`; `ω_x⁺` from `ṽᵀ ω̃ = 0`), is at the target after `flight_time` under the
 /// full model (1)-(3).
 ///
-/// Started from Liu's closed form ([`liu_backward`]), as the paper does; iterated with
+/// Started from Liu's closed form ([`liu_backward`]), as the paper does, or from
+/// `opts.initial_guess` (a warm start, falling back to Liu's guess if it fails); iterated with
 /// Levenberg–Marquardt (or [`Method::GaussNewton`]) on the variational Jacobian until the
 /// landing error of a [`crate::flight::propagate`] flight is at most
 /// `opts.landing_tolerance`. Free flight only: the table, the net and bounces are the
@@ -621,10 +690,67 @@ pub fn backward(
     params.validate()?;
     req.validate()?;
     opts.validate()?;
+    let mut spent = BackwardStats::default();
+    if let Some(warm) = opts.initial_guess {
+        let mut tracker = Tracker::new(params, req, opts);
+        // The guess alone first: a replan whose impact state did not change lands at once.
+        // Otherwise this flight's miss (not the coarse Jacobian flight's, ≈ 1e-8 m off)
+        // starts the iteration: from a guess micrometres off, one Newton step then lands.
+        let mut x = warm;
+        let mut miss = tracker.residual(&warm).map(|end| end.position - req.target);
+        if let (Some(j), Some(m0)) = (opts.initial_jacobian, miss) {
+            // The returned Jacobian, unless a variational flight replaces it.
+            tracker.jacobian = j;
+            let lu = j.lu();
+            let mut m = m0;
+            for _ in 0..MAX_CHORD_STEPS {
+                if tracker.converged() {
+                    break;
+                }
+                let Some(dx) = lu.solve(&m) else { break };
+                let trial = x - dx;
+                match tracker
+                    .residual(&trial)
+                    .map(|end| end.position - req.target)
+                {
+                    Some(mn) if mn.norm() <= 0.1 * m.norm() => (x, m) = (trial, mn),
+                    _ => break,
+                }
+            }
+            miss = Some(m);
+        }
+        let result = if miss.is_some() && tracker.converged() {
+            tracker.finish(0, false)
+        } else {
+            iterate(tracker, x, miss)
+        };
+        match result {
+            Ok(mut sol) => {
+                sol.warm_start = WarmStart::Converged;
+                return Ok(sol);
+            }
+            Err((_, stats)) => spent = stats,
+        }
+    }
     let guess = liu_backward(params, req)?.velocity_after;
-    let tracker = Tracker::new(params, req, opts);
-    match opts.method {
-        Method::LevenbergMarquardt => solve_lm(tracker, guess),
-        Method::GaussNewton => solve_gauss_newton(tracker, guess),
+    let mut tracker = Tracker::new(params, req, opts);
+    tracker.stats = spent;
+    let mut sol = iterate(tracker, guess, None).map_err(|(e, _)| e)?;
+    if opts.initial_guess.is_some() {
+        sol.warm_start = WarmStart::FellBack;
+    }
+    Ok(sol)
+}
+
+/// The chosen iteration from `x0` (with its miss, if a residual flight already measured
+/// it); on failure, the error with the work done.
+fn iterate(
+    tracker: Tracker<'_>,
+    x0: Vector3<f64>,
+    known_miss: Option<Vector3<f64>>,
+) -> Result<BackwardSolution, (Error, BackwardStats)> {
+    match tracker.opts.method {
+        Method::LevenbergMarquardt => solve_lm(tracker, x0, known_miss),
+        Method::GaussNewton => solve_gauss_newton(tracker, x0, known_miss),
     }
 }

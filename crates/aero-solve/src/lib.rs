@@ -59,6 +59,20 @@
 //!   solution. A stall (the best landing error not halved in 8 iterations) ends LM with
 //!   [`Error::Unreachable`].
 //!
+//! ## Warm start
+//!
+//! For replanning, [`BackwardOptions::initial_guess`] starts from a given `v⁺` (the
+//! previous solution) instead of Liu's: its flight is flown first and, if it lands within
+//! the tolerance, it is the answer; with [`BackwardOptions::initial_jacobian`] (the previous
+//! solution's `jacobian`) chord steps with it come next, residual flights only; then the
+//! iteration as above from the best point. If all that fails the solve falls back to the
+//! cold start ([`BackwardSolution::warm_start`] says which, [`WarmStart`]). Measured
+//! (tests/warm_start.rs): the answer as guess, 1 flight; a refinement of 50 µm, 1 iteration
+//! against 2; 64 random refinements up to 3 mm and 5 cm/s, 128 iterations against 188;
+//! a 1.6 mm move of the impact point with the guess corrected by the previous Jacobian
+//! (the landing moves with the impact point exactly, no force depending on position), 2
+//! residual flights and no variational one, against 2 + 2 cold.
+//!
 //! # Forward solution, eq. (7)
 //!
 //! ```text
@@ -133,7 +147,7 @@ pub mod variational;
 
 pub use backward::{
     BackwardOptions, BackwardRequest, BackwardSolution, BackwardStats, Landing, LiuSolution,
-    MIN_LANDING_TOLERANCE, Method, backward, landing, liu_backward,
+    MAX_CHORD_STEPS, MIN_LANDING_TOLERANCE, Method, WarmStart, backward, landing, liu_backward,
 };
 pub use error::Error;
 pub use forward::{

@@ -46,4 +46,6 @@ pub use scenario::{PlanRequest, Scenario};
 pub use simulate::{SimulationReport, simulate};
 #[cfg(feature = "figures")]
 pub mod figures;
+pub mod replan;
+pub mod replan_sim;
 pub mod robustness;

@@ -85,3 +85,37 @@ fn eval(bencher: divan::Bencher) {
         traj.eval(black_box(t)).unwrap()
     });
 }
+
+/// A replan of the moving case at t = 0.03 s from the state the first solution commands
+/// there, to an end state refined by 0.2 mrad (what consecutive impact estimates change
+/// the paddle's orientation by), warm-started from the first solution's unknowns
+/// (`Trajectory::shooting_guess_at`) and cold.
+fn replan_case() -> (BoundaryState, BoundaryState, se3_geodesic::ShootingGuess) {
+    let (a, mut b) = moving();
+    let opts = Options {
+        solver: Solver::Shooting,
+        ..Options::default()
+    };
+    let first = plan(&a, &b, 0.0, 0.08, &opts).unwrap();
+    let s = first.eval(0.03).unwrap();
+    let start = BoundaryState {
+        position: s.position,
+        velocity: s.velocity,
+        orientation: s.orientation,
+        angular_velocity: s.angular_velocity,
+    };
+    b.orientation =
+        Rotation3::from_scaled_axis(Vector3::new(1e-4, -1.5e-4, 0.5e-4)) * b.orientation;
+    (start, b, first.shooting_guess_at(0.03).unwrap())
+}
+
+#[divan::bench(args = [true, false])]
+fn shooting_replan(bencher: divan::Bencher, warm: bool) {
+    let (a, b, guess) = replan_case();
+    let opts = Options {
+        solver: Solver::Shooting,
+        warm_start: warm.then_some(guess),
+        ..Options::default()
+    };
+    bencher.bench(|| plan(black_box(&a), black_box(&b), 0.03, 0.08, &opts).unwrap());
+}

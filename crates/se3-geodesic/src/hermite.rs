@@ -54,7 +54,6 @@ impl<const D: usize> Hermite<D> {
         a + b * t
     }
 
-    #[cfg(test)]
     pub(crate) fn d3(&self) -> SVector<f64, D> {
         self.d2_coefficients().1
     }

@@ -36,6 +36,19 @@
 //!   spectral collocation of (14a) itself on Chebyshev nodes, Newton's method with `faer`
 //!   LU; the fallback when shooting fails, and its cross-check in the tests.
 //!
+//! **Warm start** (replanning mid-stroke): [`Options::warm_start`] takes the unknowns in
+//! physical units, `ω̇(t_a)` and the constant `c` of the first integral
+//! `ω̈ + ω × ω̇ = c` ([`ShootingGuess`]), which [`Trajectory::shooting_guess_at`] reads
+//! from a solved trajectory at any of its times (the restriction of a solution of (14a)
+//! to `[t, t_b]` solves the problem from its own state at `t`; `c` is constant along it).
+//! Shooting then skips Levenberg–Marquardt: Newton steps on the variational integrations
+//! while the residual is large, then the chord polishing; if that fails it falls back to
+//! the cold start (and, under [`Solver::Auto`], to collocation), and
+//! [`Stats::warm_start`] says which ([`WarmStart`]). A replan of the benches' moving case
+//! from its own state at 0.03 s takes 1 variational and 2 final integrations (50 steps)
+//! instead of 3 and 6 (86 steps), 36 against 53 µs (tests/warm_start.rs, bench
+//! `shooting_replan`).
+//!
 //! Both numerical solutions are stored the same way: values of the orientation (unit
 //! quaternion), `ω`, `ω̇` and the running cost at at most [`MAX_NODES`] Chebyshev–Lobatto
 //! nodes, evaluated anywhere by barycentric interpolation (the shooting's dense output is
@@ -94,15 +107,15 @@ mod so3;
 mod storage;
 mod trajectory;
 
-use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 pub use error::Error;
 pub use euler::{EulerBaseline, euler_baseline};
-pub use options::{Options, ShootingIntegrator, Solver};
+pub use options::{Options, ShootingGuess, ShootingIntegrator, Solver};
 pub use path::MAX_NODES;
 
-pub use trajectory::{Cost, Sample, SolverUsed, Stats, Trajectory};
+pub use trajectory::{Cost, Sample, SolverUsed, Stats, Trajectory, WarmStart};
 
 use hermite::Hermite;
 use path::{GeodesicPath, RotationPath};
@@ -235,25 +248,79 @@ fn closed_form(p: &Problem, d: f64, tol: f64) -> Result<GeodesicPath, f64> {
     }
 }
 
-fn shoot(p: &Problem, d: f64, opts: &Options) -> Result<(RotationPath, Stats), Error> {
-    let s = shooting::solve(p, d, opts)?;
-    let mut st = Stats::new(SolverUsed::Shooting);
-    st.residual_evaluations = s.stats.residual_evaluations;
-    st.jacobian_evaluations = s.stats.jacobian_evaluations;
-    st.integration_steps = s.stats.steps.accepted_steps;
-    st.rejected_steps = s.stats.steps.rejected_steps;
-    st.rhs_evaluations = s.stats.steps.function_evaluations;
-    st.final_steps = s.stats.final_steps;
-    st.nodes = s.path.len();
-    Ok((RotationPath::Chebyshev(s.path), st))
+/// A solved rotational part: the path, its diagnostics and its first integral `C`.
+struct Rotational {
+    path: RotationPath,
+    stats: Stats,
+    /// `C = T³ c` (rad).
+    first_integral: Vector3<f64>,
 }
 
-fn collocate(p: &Problem, opts: &Options) -> Result<(RotationPath, Stats), Error> {
+impl Rotational {
+    fn closed_form(g: GeodesicPath) -> Self {
+        let path = RotationPath::Geodesic(g);
+        Self {
+            first_integral: path.first_integral(),
+            path,
+            stats: Stats::new(SolverUsed::ClosedForm),
+        }
+    }
+}
+
+/// Shooting: from `opts.warm_start` if given (falling back to the cold start if that
+/// fails), else cold; with what became of the warm start.
+fn shoot(p: &Problem, d: f64, opts: &Options) -> (Result<Rotational, Error>, WarmStart) {
+    let mut spent = shooting::ShootingStats::default();
+    let mut warm = WarmStart::NotUsed;
+    if let Some(g) = &opts.warm_start {
+        // The physical unknowns in normalised time: W(0) = T² ω̇(t_a), C = T³ c.
+        let (w0, c) = (
+            g.angular_acceleration * (d * d),
+            g.first_integral * (d * d * d),
+        );
+        let x0 = Vector6::new(w0.x, w0.y, w0.z, c.x, c.y, c.z);
+        match shooting::solve_warm(p, d, opts, &x0) {
+            Ok(s) => return (Ok(from_shooting(s, &spent)), WarmStart::Converged),
+            Err((_, st)) => {
+                spent = st;
+                warm = WarmStart::FellBack;
+            }
+        }
+    }
+    (
+        shooting::solve(p, d, opts).map(|s| from_shooting(s, &spent)),
+        warm,
+    )
+}
+
+/// The diagnostics of a shooting solve, with the work of a failed warm start added.
+fn from_shooting(s: shooting::Solved, spent: &shooting::ShootingStats) -> Rotational {
+    let mut st = Stats::new(SolverUsed::Shooting);
+    st.residual_evaluations = s.stats.residual_evaluations + spent.residual_evaluations;
+    st.jacobian_evaluations = s.stats.jacobian_evaluations + spent.jacobian_evaluations;
+    st.integration_steps = s.stats.steps.accepted_steps + spent.steps.accepted_steps;
+    st.rejected_steps = s.stats.steps.rejected_steps + spent.steps.rejected_steps;
+    st.rhs_evaluations = s.stats.steps.function_evaluations + spent.steps.function_evaluations;
+    st.final_steps = s.stats.final_steps;
+    st.nodes = s.path.len();
+    Rotational {
+        path: RotationPath::Chebyshev(s.path),
+        stats: st,
+        first_integral: s.first_integral,
+    }
+}
+
+fn collocate(p: &Problem, opts: &Options) -> Result<Rotational, Error> {
     let s = collocation::solve(p, opts)?;
     let mut st = Stats::new(SolverUsed::Collocation);
     st.newton_iterations = s.newton_iterations;
     st.nodes = s.path.len();
-    Ok((RotationPath::Chebyshev(s.path), st))
+    let path = RotationPath::Chebyshev(s.path);
+    Ok(Rotational {
+        first_integral: path.first_integral(),
+        path,
+        stats: st,
+    })
 }
 
 /// Plans the minimum-acceleration trajectory from `start` at `t_a` to `end` at `t_b` (s).
@@ -281,40 +348,46 @@ pub fn plan(
         om_a: start.angular_velocity * d,
         om_b: end.angular_velocity * d,
     };
-    let (rotation, mut stats) = match opts.solver {
+    let solved = match opts.solver {
         Solver::ClosedForm => match closed_form(&p, d, opts.boundary_tol) {
-            Ok(g) => (
-                RotationPath::Geodesic(g),
-                Stats::new(SolverUsed::ClosedForm),
-            ),
+            Ok(g) => Rotational::closed_form(g),
             Err(off_axis) => return Err(Error::ClosedFormNotApplicable { off_axis }),
         },
-        Solver::Shooting => shoot(&p, d, opts)?,
+        Solver::Shooting => {
+            let (r, warm) = shoot(&p, d, opts);
+            let mut r = r?;
+            r.stats.warm_start = warm;
+            r
+        }
         Solver::Collocation => collocate(&p, opts)?,
         Solver::Auto => match closed_form(&p, d, opts.boundary_tol) {
-            Ok(g) => (
-                RotationPath::Geodesic(g),
-                Stats::new(SolverUsed::ClosedForm),
-            ),
-            Err(_) => match shoot(&p, d, opts) {
-                Ok(r) => r,
-                Err(_) => {
-                    let (r, mut st) = collocate(&p, opts)?;
-                    st.shooting_failed = true;
-                    (r, st)
-                }
-            },
+            Ok(g) => Rotational::closed_form(g),
+            Err(_) => {
+                let (r, warm) = shoot(&p, d, opts);
+                let mut r = match r {
+                    Ok(r) => r,
+                    Err(_) => {
+                        let mut r = collocate(&p, opts)?;
+                        r.stats.shooting_failed = true;
+                        r
+                    }
+                };
+                r.stats.warm_start = warm;
+                r
+            }
         },
     };
+    let mut stats = solved.stats;
     let mut traj = Trajectory {
         t_a,
         t_b,
         translation: translation(start, end, d),
-        rotation,
+        rotation: solved.path,
         alpha: opts.alpha,
         beta: opts.beta,
         cost: Cost::default(),
         stats,
+        first_integral: solved.first_integral,
     };
     traj.cost = traj.cost_until(t_b)?;
     if !(traj.cost.rotational.is_finite() && traj.cost.translational.is_finite()) {

@@ -1,5 +1,6 @@
 //! Solver options (numerical settings, not physics: `Default` is provided).
 
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::Error;
@@ -75,6 +76,29 @@ pub struct Options {
     pub alpha: f64,
     /// Weight β of the translational part of the metric. Default 1.
     pub beta: f64,
+    /// A warm start for shooting: the unknowns of a neighbouring solution, e.g.
+    /// [`Trajectory::shooting_guess_at`](crate::Trajectory::shooting_guess_at) of the
+    /// previous plan at the new start time when replanning. Default `None` (the cold start
+    /// from the closed-form guess). Shooting then first polishes the guess with chord-Newton
+    /// steps at the final tolerances (no Levenberg–Marquardt stage) and, if that fails,
+    /// falls back to the cold start — and, under [`Solver::Auto`], to collocation. Not used
+    /// when the closed form applies or collocation is chosen.
+    /// [`Stats::warm_start`](crate::Stats::warm_start) says what became of it.
+    #[serde(default)]
+    pub warm_start: Option<ShootingGuess>,
+}
+
+/// The unknowns of the shooting method in physical units, at the start `t_a` of a
+/// trajectory: the body-frame angular acceleration `ω̇(t_a)` and the constant `c` of the
+/// first integral `ω̈ + ω × ω̇ = c` of eq. (14a). Independent of the interval, so the
+/// values read from one trajectory at any of its times are a guess for a problem starting
+/// there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ShootingGuess {
+    /// `ω̇` at the start, body frame, rad/s².
+    pub angular_acceleration: Vector3<f64>,
+    /// `c = ω̈ + ω × ω̇` (constant along a solution of (14a)), body frame, rad/s³.
+    pub first_integral: Vector3<f64>,
 }
 
 impl Default for Options {
@@ -93,6 +117,7 @@ impl Default for Options {
             orthonormality_tol: 1e-9,
             alpha: 1.0,
             beta: 1.0,
+            warm_start: None,
         }
     }
 }
@@ -137,6 +162,16 @@ impl Options {
                     name,
                     value: 0.0,
                     reason: "must be at least 1",
+                });
+            }
+        }
+        if let Some(g) = &self.warm_start {
+            let mut all = g.angular_acceleration.iter().chain(g.first_integral.iter());
+            if let Some(&value) = all.find(|v| !v.is_finite()) {
+                return Err(Error::InvalidOption {
+                    name: "warm_start",
+                    value,
+                    reason: "every component must be finite",
                 });
             }
         }

@@ -103,6 +103,31 @@ impl ChebyshevPath {
     pub(crate) fn len(&self) -> usize {
         self.nodes.len()
     }
+
+    /// `C = W'(0) + Ω(0) × W(0)`, the first integral of (14a) in normalised time, from the
+    /// interpolant's derivative at the first node: `p'(τ₀) = Σ_{j≠0} (w_j / w₀)
+    /// (f_j − f₀) / (τ₀ − τ_j)` (the barycentric differentiation matrix; Berrut &
+    /// Trefethen, SIAM Review 46 (2004), eq. (9.4)).
+    fn first_integral(&self) -> Vector3<f64> {
+        let nodes = self.nodes.as_slice();
+        let n = nodes.len() - 1;
+        let f0 = &nodes[0];
+        let mut dw = Vector3::zeros();
+        for (j, v) in nodes.iter().enumerate().skip(1) {
+            // w_j / w_0 with w_0 = 1/2 and w_j = (−1)^j (halved at j = n).
+            let mut ratio = if j % 2 == 0 { 2.0 } else { -2.0 };
+            if j == n {
+                ratio *= 0.5;
+            }
+            let scale = ratio / (f0[0] - v[0]);
+            for k in 0..3 {
+                dw[k] += scale * (v[8 + k] - f0[8 + k]);
+            }
+        }
+        let om = Vector3::new(f0[5], f0[6], f0[7]);
+        let w = Vector3::new(f0[8], f0[9], f0[10]);
+        dw + om.cross(&w)
+    }
 }
 
 /// The closed form: `R(τ) = R_a Exp(s(τ) u)` with `s` the cubic meeting
@@ -162,6 +187,16 @@ impl RotationPath {
         match self {
             Self::Geodesic(g) => g.eval(tau),
             Self::Chebyshev(c) => c.eval(tau),
+        }
+    }
+
+    /// `C = T³ c`, the constant of the first integral `Ω'' + Ω × Ω' = C` of (14a): on the
+    /// geodesic `s‴ u` (the timing is cubic, `Ω ∥ Ω'`); on a Chebyshev path from the
+    /// interpolant's derivative at `τ = 0`.
+    pub(crate) fn first_integral(&self) -> Vector3<f64> {
+        match self {
+            Self::Geodesic(g) => g.axis * g.timing.d3().x,
+            Self::Chebyshev(c) => c.first_integral(),
         }
     }
 

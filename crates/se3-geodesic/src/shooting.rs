@@ -59,6 +59,12 @@ const VAR: usize = STATE + 54;
 /// example; beyond this [`Error::CapacityExceeded`] (and, under `Solver::Auto`, the
 /// collocation fallback).
 pub(crate) const MAX_STEPS: usize = 256;
+/// The step buffer of a warm start's final integrations: the planner's replans take 8-40
+/// steps at the default tolerances (64 was too few for some of the random replans of
+/// tests/warm_start.rs, over up to 0.5 s with rates up to 5 rad/s); a longer integration
+/// fails the warm start and the cold path, with [`MAX_STEPS`], takes over. Half the buffer
+/// is half its initialisation (3.4 µs for 256 steps).
+const WARM_MAX_STEPS: usize = 128;
 
 /// The normalised rotational problem.
 #[derive(Debug, Clone, Copy)]
@@ -276,6 +282,12 @@ impl<'a> Lm<'a> {
 
     /// The variational integration at `x`: the Jacobian of the residual.
     fn jacobian_at(&self, x: &Vector6<f64>) -> Option<Matrix6<f64>> {
+        self.jacobian_and_residual_at(x).map(|(j, _)| j)
+    }
+
+    /// The variational integration at `x`: the Jacobian and the residual it integrates
+    /// alongside (at the Jacobian's tolerance).
+    fn jacobian_and_residual_at(&self, x: &Vector6<f64>) -> Option<(Matrix6<f64>, Vector6<f64>)> {
         self.njev.set(self.njev.get() + 1);
         let sys = Variational(system(self.kind, x));
         let mut y0 = initial_state::<VAR>(self.p, &x.fixed_rows::<3>(0).into_owned());
@@ -284,7 +296,8 @@ impl<'a> Lm<'a> {
         }
         let (y, s) = integrate(&sys, y0, &self.rk_jac, |_| Ok(())).ok()?;
         self.count(s);
-        let r_rot = log_q(&(self.p.q_b.inverse() * state_orientation(&y)));
+        let r = residual(self.p, &y);
+        let r_rot = r.fixed_rows::<3>(0).into_owned();
         let jinv = right_jacobian_inv(&r_rot);
         let mut jac = Matrix6::zeros();
         for col in 0..6 {
@@ -294,11 +307,11 @@ impl<'a> Lm<'a> {
             jac.fixed_view_mut::<3, 1>(3, col)
                 .copy_from(&y.fixed_rows::<3>(b + 3));
         }
-        let ok = jac.iter().all(|v| v.is_finite());
+        let ok = jac.iter().chain(r.iter()).all(|v| v.is_finite());
         if ok {
             self.jac.set(Some(jac));
         }
-        ok.then_some(jac)
+        ok.then_some((jac, r))
     }
 }
 
@@ -381,28 +394,31 @@ pub(crate) fn guess_curve(p: &Problem) -> crate::hermite::Hermite<3> {
 /// Result of a converged shooting solve.
 pub(crate) struct Solved {
     pub path: ChebyshevPath,
+    /// The converged `C = T³ c` (rad): the constant of the first integral
+    /// `ω̈ + ω × ω̇ = c`, in normalised time.
+    pub first_integral: Vector3<f64>,
     pub stats: ShootingStats,
 }
 
 /// The dense output of one integration, step by step, on the stack.
-struct Steps {
-    segs: [Option<DenseSegment<STATE>>; MAX_STEPS],
+struct Steps<const N: usize> {
+    segs: [Option<DenseSegment<STATE>>; N],
     len: usize,
 }
 
-impl Steps {
+impl<const N: usize> Steps<N> {
     fn new() -> Self {
         Self {
-            segs: [None; MAX_STEPS],
+            segs: [None; N],
             len: 0,
         }
     }
 
     fn push(&mut self, s: &DenseSegment<STATE>) -> Result<(), Error> {
-        if self.len == MAX_STEPS {
+        if self.len == N {
             return Err(Error::CapacityExceeded {
                 what: "shooting integration steps",
-                capacity: MAX_STEPS,
+                capacity: N,
             });
         }
         self.segs[self.len] = Some(*s);
@@ -435,8 +451,8 @@ fn node(tau: f64, y: &SVector<f64, STATE>) -> [f64; STORED] {
 /// Resamples the dense output at Chebyshev nodes, raising the degree until the interpolant
 /// agrees with the dense output to `tol` (relative to each component's largest node value,
 /// at least 1) at every midpoint between consecutive nodes.
-fn resample(
-    steps: &Steps,
+fn resample<const N: usize>(
+    steps: &Steps<N>,
     tol: f64,
     max_nodes: usize,
     path: &mut ChebyshevPath,
@@ -478,16 +494,30 @@ const COARSE_TOL: f64 = 1e-6;
 const JACOBIAN_TOL: f64 = 1e-6;
 /// Cap on the polishing iterations; each must at least halve the residual.
 const MAX_POLISH: usize = 6;
+/// The warm start takes Newton steps on the variational integrations while their residual
+/// (rad, normalised time) is above this: ten times their 1e-6 tolerance, where the coarse
+/// residual still says which way to go. Below it the chord iterations at the final
+/// tolerance converge in one or two steps (their contraction is ≈ the Jacobian's relative
+/// error, `JACOBIAN_TOL` · cond).
+const WARM_NEWTON_ABOVE: f64 = 1e-5;
+/// Cap on those Newton steps (quadratic convergence from a neighbouring solution takes
+/// one to three).
+const MAX_WARM_NEWTON: usize = 4;
+/// Below this residual (rad, normalised time) the warm start's last Newton step is taken
+/// without integrating the Jacobian at its end: the polishing reuses the one it has. A
+/// replan's refined impact moves the end orientation by ≈ 1e-3 rad; one step then leaves
+/// ≈ 1e-6, which the chord iterations remove in two or three final integrations (one
+/// variational integration fewer).
+const WARM_REFRESH_ABOVE: f64 = 1e-2;
+/// In the warm start's polishing, a final-tolerance residual above this (rad, normalised
+/// time) gets a Jacobian integrated where it is (once): the one from the warm start's
+/// first point contracts by ≈ the distance travelled, which from here would take more
+/// than two further chord iterations to reach the 1e-11 tolerance.
+const WARM_CHORD_BELOW: f64 = 1e-7;
 
-/// Solves the normalised problem by shooting. `T` (s) only scales the acceptance test of the
-/// angular-velocity residual, which `boundary_tol` states in rad/s.
-///
-/// Stage 1: Levenberg–Marquardt (MINPACK) on residuals integrated to `COARSE_TOL`, with
-/// variational Jacobians integrated to `JACOBIAN_TOL`. Stage 2: chord-Newton polishing
-/// `x ← x − J⁻¹ r(x)` with residuals integrated to the requested `rtol`, `atol`, reusing
-/// LM's last Jacobian, until the boundary tolerance is met; the last of these integrations
-/// is the stored trajectory.
-pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved, Error> {
+/// The `rk45` options of the three kinds of integration: final (requested tolerances),
+/// coarse (LM's residuals) and variational (Jacobians).
+fn tolerances(opts: &Options) -> (rk45::Options, rk45::Options, rk45::Options) {
     let rk = opts.rk45();
     let coarse = rk45::Options {
         rtol: rk.rtol.max(COARSE_TOL),
@@ -499,6 +529,28 @@ pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved
         atol: rk.atol.max(JACOBIAN_TOL),
         ..rk
     };
+    (rk, coarse, rk_jac)
+}
+
+fn not_converged(opts: &Options, stats: &ShootingStats, residual: f64) -> Error {
+    Error::NotConverged {
+        solver: "shooting",
+        iterations: stats.residual_evaluations,
+        residual,
+        tolerance: opts.boundary_tol,
+    }
+}
+
+/// Solves the normalised problem by shooting. `T` (s) only scales the acceptance test of the
+/// angular-velocity residual, which `boundary_tol` states in rad/s.
+///
+/// Stage 1: Levenberg–Marquardt (MINPACK) on residuals integrated to `COARSE_TOL`, with
+/// variational Jacobians integrated to `JACOBIAN_TOL`. Stage 2: chord-Newton polishing
+/// `x ← x − J⁻¹ r(x)` with residuals integrated to the requested `rtol`, `atol`, reusing
+/// LM's last Jacobian, until the boundary tolerance is met; the last of these integrations
+/// is the stored trajectory.
+pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved, Error> {
+    let (rk, coarse, rk_jac) = tolerances(opts);
     let kind = opts.integrator;
     let x0 = initial_guess(p);
     let mut lm = Lm::new(p, kind, coarse, rk_jac);
@@ -517,37 +569,127 @@ pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved
         final_steps: 0,
         nodes: 0,
     };
-    let tol_rot = opts.boundary_tol;
-    let tol_om = opts.boundary_tol * duration;
-    let not_converged = |stats: &ShootingStats, res: f64| Error::NotConverged {
-        solver: "shooting",
-        iterations: stats.residual_evaluations,
-        residual: res,
-        tolerance: opts.boundary_tol,
-    };
-    let Some((_, mut x)) = lm.best else {
+    let Some((_, x)) = lm.best else {
         return Err(match lm.failure {
             Some(e) => Error::Integration(e),
-            None => not_converged(&stats, f64::INFINITY),
+            None => not_converged(opts, &stats, f64::INFINITY),
         });
     };
     let jac = match lm.jac.get() {
         Some(j) => j,
         None => lm
             .jacobian_at(&x)
-            .ok_or(not_converged(&stats, f64::INFINITY))?,
+            .ok_or(not_converged(opts, &stats, f64::INFINITY))?,
     };
     stats.jacobian_evaluations = lm.njev.get();
     stats.steps = lm.steps.get();
-    let lu = jac.lu();
-    let mut steps = Steps::new();
+    polish::<MAX_STEPS>(
+        p,
+        duration,
+        opts,
+        x,
+        Some(jac),
+        &rk,
+        &mut stats,
+        f64::INFINITY,
+    )
+}
+
+/// Shooting from a warm start `x0 = (W(0), C)` (normalised), without the
+/// Levenberg–Marquardt stage: Newton steps on the variational integrations (at
+/// `JACOBIAN_TOL`, which give the residual with the Jacobian) while the residual is above
+/// `WARM_NEWTON_ABOVE`, each having to halve it, at most `MAX_WARM_NEWTON` — the last,
+/// from below `WARM_REFRESH_ABOVE`, without integrating at its end; then stage 2, the
+/// chord-Newton polishing at the final tolerances with the last Jacobian. From the
+/// previous plan's unknowns at the replan time (a residual of ≈ 1e-9, the stored path's
+/// accuracy) that is one variational and two final integrations. Anything out of reach
+/// fails fast and the caller falls back to [`solve`]. On failure, the error with the work
+/// done.
+pub(crate) fn solve_warm(
+    p: &Problem,
+    duration: f64,
+    opts: &Options,
+    x0: &Vector6<f64>,
+) -> Result<Solved, (Error, ShootingStats)> {
+    let (rk, _, rk_jac) = tolerances(opts);
+    let mut stats = ShootingStats::default();
+    let lm = Lm::new(p, opts.integrator, rk, rk_jac);
+    let fail = |stats: &mut ShootingStats, res: f64| {
+        stats.jacobian_evaluations = lm.njev.get();
+        stats.steps = lm.steps.get();
+        (not_converged(opts, stats, res), *stats)
+    };
+    let mut x = *x0;
+    let Some((mut jac, mut r)) = lm.jacobian_and_residual_at(&x) else {
+        return Err(fail(&mut stats, f64::INFINITY));
+    };
+    let size = |r: &Vector6<f64>| r.fixed_rows::<3>(0).norm().max(r.fixed_rows::<3>(3).amax());
+    let mut newton = 0;
+    loop {
+        let now = size(&r);
+        if now <= WARM_NEWTON_ABOVE {
+            break;
+        }
+        let Some(dx) = jac.lu().solve(&r) else {
+            return Err(fail(&mut stats, now));
+        };
+        x -= dx;
+        if now <= WARM_REFRESH_ABOVE {
+            // One step from here leaves ≈ C·now² for the chord iterations, which contract
+            // it by ≈ |Δx| per step: no new Jacobian is worth its integration.
+            break;
+        }
+        if newton == MAX_WARM_NEWTON {
+            return Err(fail(&mut stats, now));
+        }
+        newton += 1;
+        match lm.jacobian_and_residual_at(&x) {
+            Some((j, rn)) if size(&rn) <= 0.5 * now => (jac, r) = (j, rn),
+            _ => return Err(fail(&mut stats, now)),
+        }
+    }
+    stats.jacobian_evaluations = lm.njev.get();
+    stats.steps = lm.steps.get();
+    polish::<WARM_MAX_STEPS>(
+        p,
+        duration,
+        opts,
+        x,
+        Some(jac),
+        &rk,
+        &mut stats,
+        WARM_CHORD_BELOW,
+    )
+    .map_err(|e| (e, stats))
+}
+
+/// Stage 2: chord-Newton iterations from `x` with the Jacobian `jac` (integrated at `x`
+/// when it is needed and not given), residuals at the final tolerances `rk`, each
+/// iteration halving the residual, at most `MAX_POLISH`; then the resampled path.
+fn polish<const N: usize>(
+    p: &Problem,
+    duration: f64,
+    opts: &Options,
+    mut x: Vector6<f64>,
+    jac: Option<Matrix6<f64>>,
+    rk: &rk45::Options,
+    stats: &mut ShootingStats,
+    refresh_above: f64,
+) -> Result<Solved, Error> {
+    let kind = opts.integrator;
+    let tol_rot = opts.boundary_tol;
+    let tol_om = opts.boundary_tol * duration;
+    let mut lu = jac.map(|j| j.lu());
+    let mut steps = Steps::<N>::new();
     let mut prev = f64::INFINITY;
+    let mut refreshed = false;
     for _ in 0..MAX_POLISH {
         steps.len = 0;
         let sys = system(kind, &x);
         let y0 = initial_state::<STATE>(p, &x.fixed_rows::<3>(0).into_owned());
-        let (y, s) = integrate(&sys, y0, &rk, |seg| steps.push(seg))?;
+        // Counted before the integration: one that fails (a wild warm start) is work too.
         stats.residual_evaluations += 1;
+        let (y, s) = integrate(&sys, y0, rk, |seg| steps.push(seg))?;
         add_stats(&mut stats.steps, s);
         stats.final_steps = s.accepted_steps;
         let r = residual(p, &y);
@@ -558,19 +700,37 @@ pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved
             // The dense output is accurate to about rtol; resample to a decade above it.
             resample(&steps, 10.0 * rk.rtol, opts.max_nodes, &mut path)?;
             stats.nodes = path.len();
-            return Ok(Solved { path, stats });
+            return Ok(Solved {
+                path,
+                first_integral: x.fixed_rows::<3>(3).into_owned(),
+                stats: *stats,
+            });
         }
         let now = res_rot.max(res_om / duration);
         if now.is_nan() || now > 0.5 * prev {
-            return Err(not_converged(&stats, now));
+            return Err(not_converged(opts, stats, now));
         }
         prev = now;
-        let Some(dx) = lu.solve(&r) else {
-            return Err(not_converged(&stats, now));
+        // The warm start's Jacobian is from where it started; far from the solution a fresh
+        // one saves chord iterations (`WARM_CHORD_BELOW`), once.
+        if now > refresh_above && !refreshed {
+            refreshed = true;
+            lu = None;
+        }
+        if lu.is_none() {
+            let (_, _, rk_jac) = tolerances(opts);
+            let lm = Lm::new(p, kind, *rk, rk_jac);
+            let j = lm.jacobian_at(&x);
+            stats.jacobian_evaluations += 1;
+            add_stats(&mut stats.steps, lm.steps.get());
+            lu = Some(j.ok_or(not_converged(opts, stats, now))?.lu());
+        }
+        let Some(dx) = lu.as_ref().and_then(|lu| lu.solve(&r)) else {
+            return Err(not_converged(opts, stats, now));
         };
         x -= dx;
     }
-    Err(not_converged(&stats, prev))
+    Err(not_converged(opts, stats, prev))
 }
 
 /// Relative error of the variational Jacobian against central differences of the residual

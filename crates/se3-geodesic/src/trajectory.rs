@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Error;
 use crate::hermite::Hermite;
+use crate::options::ShootingGuess;
 use crate::path::RotationPath;
 
 /// The state of the paddle at one instant.
@@ -55,6 +56,21 @@ pub enum SolverUsed {
     Collocation,
 }
 
+/// What became of [`Options::warm_start`](crate::Options::warm_start).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WarmStart {
+    /// No warm start was given, or the solver did not shoot (the closed form applied, or
+    /// collocation was chosen).
+    #[default]
+    NotUsed,
+    /// Shooting converged from the warm start.
+    Converged,
+    /// Shooting from the warm start failed; the trajectory comes from the cold path (cold
+    /// shooting, or under `Solver::Auto` collocation). The work counters include the
+    /// failed attempt.
+    FellBack,
+}
+
 /// Diagnostics of a solve (work done and the boundary residuals reached).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Stats {
@@ -82,6 +98,9 @@ pub struct Stats {
     pub orientation_residual: f64,
     /// `max |ω(t) − ω_boundary|` over both ends of the stored trajectory (rad/s).
     pub angular_velocity_residual: f64,
+    /// What became of the warm start.
+    #[serde(default)]
+    pub warm_start: WarmStart,
 }
 
 impl Stats {
@@ -99,6 +118,7 @@ impl Stats {
             nodes: 0,
             orientation_residual: 0.0,
             angular_velocity_residual: 0.0,
+            warm_start: WarmStart::NotUsed,
         }
     }
 }
@@ -116,6 +136,10 @@ pub struct Trajectory {
     pub(crate) beta: f64,
     pub(crate) cost: Cost,
     pub(crate) stats: Stats,
+    /// `C = T³ c` (rad), the constant of the first integral `ω̈ + ω × ω̇ = c` of (14a) in
+    /// normalised time.
+    #[serde(default)]
+    pub(crate) first_integral: Vector3<f64>,
 }
 
 /// Maps `t` to `τ ∈ [0, 1]`, rejecting times outside `[t_a, t_b]`. Times within a few
@@ -188,5 +212,29 @@ impl Trajectory {
     /// Diagnostics of the solve.
     pub fn stats(&self) -> Stats {
         self.stats
+    }
+
+    /// The shooting unknowns of this trajectory at its start: `ω̇(t_a)` and the first
+    /// integral `c` ([`ShootingGuess`]).
+    pub fn shooting_unknowns(&self) -> ShootingGuess {
+        ShootingGuess {
+            angular_acceleration: self.rotation.eval(0.0).2 / (self.duration().powi(2)),
+            first_integral: self.first_integral / self.duration().powi(3),
+        }
+    }
+
+    /// The shooting unknowns of the rest of this trajectory from `t ∈ [t_a, t_b]`: `ω̇(t)`
+    /// and `c`. The restriction of a solution of (14a) to `[t, t_b]` solves the problem
+    /// from its own state at `t` to the same end, so this is the warm start
+    /// ([`Options::warm_start`](crate::Options::warm_start)) of a replan from `t` whose
+    /// end state changed little. `c` is exact for shooting and the closed form (the
+    /// converged unknown; `s‴ u` of the geodesic) and, for collocation, the derivative of
+    /// its Chebyshev interpolant at `t_a` (a guess, good to the interpolant's accuracy).
+    pub fn shooting_guess_at(&self, t: f64) -> Result<ShootingGuess, Error> {
+        let tau = normalise(t, self.t_a, self.t_b)?;
+        Ok(ShootingGuess {
+            angular_acceleration: self.rotation.eval(tau).2 / (self.duration().powi(2)),
+            first_integral: self.first_integral / self.duration().powi(3),
+        })
     }
 }

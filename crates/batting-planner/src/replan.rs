@@ -1,0 +1,863 @@
+//! Replanning mid-stroke (issue 10): a new plan from the paddle's commanded state at the
+//! current time along the previous plan, to the impact a new ball estimate implies.
+//!
+//! At `t_now < t_i − ε` the vision system has a better estimate of the ball. The new plan
+//! runs the same composition as [`crate::plan`] (the seed paper's Figure 2: forward
+//! solution (7), backward solution (8), reset-map inverse (9)-(10), the SE(3) trajectory
+//! (12)-(16)), except that
+//!
+//! - the trajectory starts at `t_now` (on the first plan's absolute clock, not reset to 0)
+//!   from the state the previous plan commands there: position `p(t_now)`, velocity
+//!   `ṗ(t_now)`, orientation `R(t_now)` and body angular velocity `ω(t_now)`, all in
+//!   general non-zero. The commanded motion is therefore continuous through a replan in
+//!   exactly those four (to [`CONTINUITY_TOLERANCE`]); the accelerations `p̈`, `ω̇` jump,
+//!   as the boundary conditions (15)-(16) of eq. (12) allow;
+//! - it runs over `[t_now, t_i − ε]`, then the stroke of Sec. 6.3 as before;
+//! - the iterative layers are warm-started from the previous solution: the backward solve
+//!   from the previous `v⁺` (`aero_solve::BackwardOptions::initial_guess`) — corrected to
+//!   first order for the moved impact point and target when the [`Replanner`] holds the
+//!   previous solution's landing sensitivity ([`LandingSensitivity`]), and then iterated by
+//!   chord steps with that Jacobian (`initial_jacobian`); the shooting of the rotational
+//!   BVP from the previous trajectory's unknowns at `t_now`, `ω̇(t_now)` and the first
+//!   integral `c` of (14a) (`se3_geodesic::Trajectory::shooting_guess_at`). The restriction
+//!   of the previous trajectory to `[t_now, t_i − ε]` solves the new problem when the end
+//!   state has not changed (the Euler–Lagrange equations are local in time), so with an
+//!   unchanged estimate the warm start is the answer up to the stored path's 1e-9
+//!   accuracy. Each layer falls back to its cold start if its warm start fails
+//!   ([`ReplanStats`] says what happened);
+//! - the early-contact check covers `[t_now, t_i − ε]` (what is already flown is history),
+//!   on the ball's hybrid path, stepping by the gap over a relative-speed bound far from
+//!   the paddle and as the planner's check (1 ms, refined minima) within 2 cm of it.
+//!
+//! The impact: for the fixed-time selection (the paper's) the request's `t_i`; for the plane
+//! selection, the crossing re-selected on the new estimate's path; for the workspace
+//! selection the previous plan's impact time (re-running the search at every replan would
+//! cost a search per frame and move the impact with the measurement noise). The ball: the
+//! request's (a state at t = 0, or a track), or an estimate `(t, state)` from the caller's
+//! estimator.
+//!
+//! [`Replanner`] keeps the scratch storage (the ball's 132 kB hybrid path, refilled in
+//! place) and the last landing sensitivity across replans; [`replan`] and [`replan_with`]
+//! are one-off forms. Measured on the Sec. 6.1 stroke (`benches/replan.rs`): a warm replan
+//! with the closed loop's typical refinement takes 2 backward flights and 1 variational +
+//! 2 final BVP integrations, against 4 flights and 3 + 6 integrations cold.
+//!
+//! The composition here duplicates `planner::stroke`'s (backward, reset inverse,
+//! trajectory), because that one plans from the request's paddle at t = 0 without warm
+//! starts; the two are to be folded together.
+
+use std::time::Instant;
+
+use ball_dynamics::hybrid::HybridPath;
+use ball_dynamics::{BallState, FlightOptions, table};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use se3_geodesic::{BoundaryState, ShootingGuess, Solver, SolverUsed};
+
+use crate::contact::{CONTACT_CHECK_STEP, Clearance, distance_to_disc};
+use crate::impact::{self, ImpactSelection};
+use crate::params::PlannerParameters;
+use crate::planner::{ImpactPlan, PaddleAtImpact, Plan, PlanChecks, StageTimes, predict_return};
+use crate::scenario::{BallSource, ContactModel, Method, PaddleStart, PlanRequest};
+use crate::stroke::{PaddleMotion, PaddlePose};
+use crate::{Error, layers};
+
+/// How closely a replan's commanded motion continues the previous one at `t_now`: the
+/// position (m), velocity (m/s), orientation (rad) and body angular velocity (rad/s)
+/// differ by at most this. The shooting and collocation paths store the start state
+/// itself (their first node), the translation is the Hermite cubic through it, so only
+/// rounding separates them (≈ 1e-15 at the paddle's scales); the closed form accepts
+/// start rates up to `se3_geodesic::Options::boundary_tol` = 1e-11 rad/s off its axis,
+/// so a closed-form replan that misses this is planned again by shooting.
+pub const CONTINUITY_TOLERANCE: f64 = 1e-12;
+
+/// Settings of a replan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReplanOptions {
+    /// Warm-start the backward solution and the shooting from the previous plan. Default
+    /// `true`; `false` plans cold (the same answer to the solvers' tolerances, for
+    /// comparison).
+    pub warm_start: bool,
+}
+
+impl Default for ReplanOptions {
+    fn default() -> Self {
+        Self { warm_start: true }
+    }
+}
+
+/// Warm starts of the iterative layers.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WarmGuess {
+    /// The backward solution's initial `v⁺`, m/s (`None`: Liu's closed form).
+    pub velocity_after: Option<Vector3<f64>>,
+    /// The shooting's unknowns at the new start (`None`: the cold guess).
+    pub shooting: Option<ShootingGuess>,
+    /// The landing's sensitivity at `velocity_after`, to correct it for the new impact
+    /// point and target before the backward solution starts (`None`: start from
+    /// `velocity_after` itself).
+    pub landing: Option<LandingSensitivity>,
+}
+
+/// The landing's sensitivity at a backward solution, for the first-order correction of
+/// its `v⁺` to a moved impact point and target.
+///
+/// The flight (1)-(3) has no position-dependent force, so moving the impact point by `Δp`
+/// moves the landing point by exactly `Δp` (for the same `v⁺`, `ω⁺`). To land on a target
+/// moved by `Δd` from an impact point moved by `Δp`, `v⁺` must change by
+/// `J⁻¹ (Δd − Δp)` to first order, `J = ∂p(T)/∂v⁺` (the spin rule included). With the
+/// corrected guess the miss is second order in `Δv⁺`, plus the landing's change through
+/// `ω_x⁺(v⁻)` when `v⁻` changes: one Newton step then lands where two were needed from the
+/// previous `v⁺` (millimetre changes of the estimate).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandingSensitivity {
+    /// `J = ∂p(T)/∂v⁺` at (one Newton step from) the solution, s.
+    pub jacobian: Matrix3<f64>,
+    /// The solution's impact point `p_B^i`, m.
+    pub impact_position: Vector3<f64>,
+    /// Its target, m.
+    pub target: Vector3<f64>,
+    /// Its flight time, s (the correction applies only to the same flight time).
+    pub flight_time: f64,
+}
+
+/// What the iterative layers of a (re)plan did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplanStats {
+    /// What became of the backward solution's warm start (`NotGiven` for a cold solve or
+    /// the `"liu"` method).
+    pub backward: aero_solve::WarmStart,
+    /// Iterations (Jacobian evaluations) of the backward solution (0 for `"liu"`, and for
+    /// a warm start that landed by chord steps alone).
+    pub backward_iterations: usize,
+    /// Flights of the backward solution, residual and variational (0 for `"liu"`).
+    pub backward_flights: usize,
+    /// What became of the shooting's warm start.
+    pub trajectory: se3_geodesic::WarmStart,
+    /// The solver of the rotational BVP.
+    pub solver: SolverUsed,
+}
+
+/// A new plan and the work behind it.
+#[derive(Debug, Clone)]
+pub struct Replanned {
+    /// The plan: its motion starts at `t_now`.
+    pub plan: Plan,
+    /// What the iterative layers did.
+    pub stats: ReplanStats,
+}
+
+/// The scratch storage of a replanning loop: the incoming ball's hybrid path (about
+/// 132 kB), refilled in place at every replan ([`HybridPath::rebuild`]) instead of built
+/// anew (which spends 12 of its 16 µs initialising the storage). Keep one per control loop
+/// (boxed, or in a static), and call [`Replanner::replan`] at every new estimate.
+#[derive(Debug, Clone, Default)]
+pub struct Replanner {
+    path: Option<HybridPath>,
+    /// The last backward solution's sensitivity, with the `v⁺` it belongs to.
+    landing: Option<(Vector3<f64>, LandingSensitivity)>,
+}
+
+impl Replanner {
+    /// An empty replanner (the storage is created at the first plan).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The landing sensitivity of this replanner's last backward solution (method
+    /// `"full"`), with the `v⁺` it belongs to: what [`Replanner::replan`] corrects the
+    /// previous `v⁺` with when the previous plan is that solution's.
+    pub fn landing_sensitivity(&self) -> Option<(Vector3<f64>, LandingSensitivity)> {
+        self.landing
+    }
+
+    /// Replans at `t_now` (s, on the first plan's clock) from `previous`: the trajectory
+    /// starts from the state `previous` commands at `t_now`, the impact is the one the
+    /// ball `estimate` implies — `(t, state)`, the ball's state at `t` (s), as a control
+    /// loop's estimator hands it over — or, if `None`, `req.ball` (a state at t = 0, or a
+    /// track on the same clock). The rest of `req` as for the previous plan (the target
+    /// may change). Warm-started unless `opts` says otherwise. See the module docs.
+    /// Nothing is allocated on the heap.
+    ///
+    /// # Errors
+    /// [`Error::InvalidField`] (`t_now`) unless `previous`'s arc start ≤ `t_now` < its arc
+    /// end and `t_now` < the new `t_i − ε`; any error of [`crate::plan`]'s stages or
+    /// checks (the early-contact check from `t_now`); a non-finite estimate is a
+    /// ball-flight error.
+    pub fn replan(
+        &mut self,
+        previous: &Plan,
+        t_now: f64,
+        req: &PlanRequest,
+        estimate: Option<&(f64, BallState)>,
+        opts: &ReplanOptions,
+    ) -> Result<Replanned, Error> {
+        let motion = &previous.motion;
+        let (a, b) = (motion.trajectory.t_a(), motion.arc_end());
+        if !(t_now.is_finite() && t_now >= a && t_now < b) {
+            return Err(Error::InvalidField {
+                field: "t_now",
+                reason: format!(
+                    "{t_now} s must lie in the previous plan's optimal arc [{a}, {b}) s \
+                     (a replan starts from the commanded state before t_i − ε)"
+                ),
+            });
+        }
+        let pose = motion.eval(t_now)?;
+        let warm = if opts.warm_start {
+            let v = previous.impact.ball_velocity_after;
+            WarmGuess {
+                velocity_after: Some(v),
+                shooting: motion.trajectory.shooting_guess_at(t_now).ok(),
+                // Only this replanner's own last solution, if it is the previous plan's.
+                landing: self.landing.and_then(|(v_memo, l)| {
+                    (v_memo == v && l.impact_position == previous.impact.ball_position).then_some(l)
+                }),
+            }
+        } else {
+            WarmGuess::default()
+        };
+        self.compose(
+            t_now,
+            &start_of(&pose),
+            req,
+            estimate,
+            &warm,
+            Some(previous.impact.time),
+        )
+    }
+
+    /// A plan whose trajectory starts at `t_now` (s) from the commanded paddle state
+    /// `paddle` — the first plan of a closed loop that starts planning after a start-up
+    /// window, the paddle waiting at its start state until then — with the warm starts
+    /// `warm` (default: cold). The ball as for [`Replanner::replan`]; the impact too,
+    /// except that the workspace selection needs a previous plan.
+    pub fn plan_from(
+        &mut self,
+        t_now: f64,
+        paddle: &PaddleStart,
+        req: &PlanRequest,
+        estimate: Option<&(f64, BallState)>,
+        warm: &WarmGuess,
+    ) -> Result<Replanned, Error> {
+        if !t_now.is_finite() {
+            return Err(Error::InvalidField {
+                field: "t_now",
+                reason: format!("{t_now} is not a finite time"),
+            });
+        }
+        let start = BoundaryState {
+            position: paddle.position,
+            velocity: paddle.velocity,
+            orientation: paddle.orientation,
+            angular_velocity: paddle.angular_velocity,
+        };
+        self.compose(t_now, &start, req, estimate, warm, None)
+    }
+}
+
+/// Replans at `t_now` (s) from `previous` with the ball of `req`, warm-started: the
+/// one-off form of [`Replanner::replan`] (which see), with fresh scratch storage.
+pub fn replan(previous: &Plan, t_now: f64, req: &PlanRequest) -> Result<Plan, Error> {
+    Ok(replan_with(previous, t_now, req, &ReplanOptions::default())?.plan)
+}
+
+/// [`replan`] with options, returning what the iterative layers did.
+pub fn replan_with(
+    previous: &Plan,
+    t_now: f64,
+    req: &PlanRequest,
+    opts: &ReplanOptions,
+) -> Result<Replanned, Error> {
+    Replanner::new().replan(previous, t_now, req, None, opts)
+}
+
+/// A cold plan from the commanded paddle state `paddle` at `t_now` (s): the one-off form
+/// of [`Replanner::plan_from`].
+pub fn plan_from(t_now: f64, paddle: &PaddleStart, req: &PlanRequest) -> Result<Replanned, Error> {
+    Replanner::new().plan_from(t_now, paddle, req, None, &WarmGuess::default())
+}
+
+fn start_of(pose: &PaddlePose) -> BoundaryState {
+    BoundaryState {
+        position: pose.position,
+        velocity: pose.velocity,
+        orientation: pose.orientation,
+        angular_velocity: pose.angular_velocity,
+    }
+}
+
+fn micros(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e6
+}
+
+/// The largest difference between a trajectory's state at its start and `start`: position
+/// (m), velocity (m/s), orientation angle (rad), angular velocity (rad/s).
+pub fn start_mismatch(
+    traj: &se3_geodesic::Trajectory,
+    start: &BoundaryState,
+) -> Result<f64, Error> {
+    let s = traj.eval(traj.t_a())?;
+    let qa = UnitQuaternion::from_rotation_matrix(&s.orientation);
+    let qb = UnitQuaternion::from_rotation_matrix(&start.orientation);
+    let d = qa.inverse() * qb;
+    let angle = 2.0 * d.imag().norm().atan2(d.w.abs());
+    Ok((s.position - start.position)
+        .amax()
+        .max((s.velocity - start.velocity).amax())
+        .max(angle)
+        .max((s.angular_velocity - start.angular_velocity).amax()))
+}
+
+/// The ball's known start and, for a track with the fixed-time selection, the fit flown to
+/// t_i directly (as `planner::plan` does).
+type Forward = ((f64, BallState), Option<BallState>);
+
+fn forward(req: &PlanRequest, estimate: Option<&(f64, BallState)>) -> Result<Forward, Error> {
+    let p = &req.params;
+    if let Some(&(t, s)) = estimate {
+        return Ok(((t, s), None));
+    }
+    Ok(match (&req.ball, req.impact) {
+        (BallSource::State(s), _) => ((0.0, *s), None),
+        (
+            BallSource::Track {
+                points,
+                spin,
+                sigmas,
+            },
+            ImpactSelection::Time,
+        ) => {
+            let (start, at) =
+                layers::forward_track(&p.ball, points, *spin, *sigmas, req.impact_time)?;
+            (start, Some(at))
+        }
+        (
+            BallSource::Track {
+                points,
+                spin,
+                sigmas,
+            },
+            _,
+        ) => (layers::fit_track(&p.ball, points, *spin, *sigmas)?, None),
+    })
+}
+
+impl Replanner {
+    /// The composition from the commanded `start` at `t_now`.
+    fn compose(
+        &mut self,
+        t_now: f64,
+        start: &BoundaryState,
+        req: &PlanRequest,
+        estimate: Option<&(f64, BallState)>,
+        warm: &WarmGuess,
+        previous_impact_time: Option<f64>,
+    ) -> Result<Replanned, Error> {
+        let t_start = Instant::now();
+        let p = &req.params;
+        let opts = FlightOptions::planning();
+
+        // Forward solution, eq. (7), and the impact.
+        let t0 = Instant::now();
+        let (ball_start, direct_impact) = forward(req, estimate)?;
+        let earliest = t_now + p.epsilon;
+        let horizon = match (req.impact, previous_impact_time) {
+            (ImpactSelection::Time, _) => req.impact_time,
+            (ImpactSelection::Workspace(_), Some(t)) => t,
+            _ => ball_start.0 + impact::PREDICTION_HORIZON,
+        };
+        if horizon <= earliest {
+            return Err(too_late(t_now, horizon, p.epsilon));
+        }
+        let path: &HybridPath = match &mut self.path {
+            Some(path) => {
+                path.rebuild(&p.ball, ball_start.0, &ball_start.1, horizon, &opts)?;
+                path
+            }
+            slot => slot.insert(HybridPath::new(
+                &p.ball,
+                ball_start.0,
+                &ball_start.1,
+                horizon,
+                &opts,
+            )?),
+        };
+        let (t_i, impact_state) = match (req.impact, previous_impact_time) {
+            (ImpactSelection::Time, _) => {
+                let t_i = req.impact_time;
+                impact::check_time(path, t_i)?;
+                // A track's direct flight to t_i when it does not bounce (as `plan` does);
+                // else the path's own end at t_i — the same planning-tolerance flight as
+                // `plan`'s direct one for a ball without bounces (they differ by the
+                // integrators' ≈ 1e-11 m), without flying it twice.
+                match direct_impact {
+                    Some(at) if path.bounces().is_empty() => (t_i, at),
+                    _ => (t_i, path.eval(t_i)?),
+                }
+            }
+            (ImpactSelection::Plane { x, z_min }, _) => {
+                let (t, at) = impact::select_plane(path, x, z_min)?;
+                if t <= earliest {
+                    return Err(too_late(t_now, t, p.epsilon));
+                }
+                (t, at)
+            }
+            (ImpactSelection::Workspace(_), Some(t)) => {
+                impact::check_time(path, t)?;
+                (t, path.eval(t)?)
+            }
+            (ImpactSelection::Workspace(_), None) => {
+                return Err(Error::InvalidField {
+                    field: "impact.workspace",
+                    reason: "planning from a commanded state keeps a previous plan's impact \
+                         time; plan the first stroke with `plan`"
+                        .into(),
+                });
+            }
+        };
+        let forward_us = micros(t0);
+
+        // Backward solution, eq. (8), warm-started from the previous v⁺.
+        let t0 = Instant::now();
+        let (v_after, backward_warm, backward_iterations, backward_flights) = match req.method {
+            Method::Full => {
+                let initial_guess = match (warm.velocity_after, warm.landing) {
+                    (Some(v), Some(l)) if l.flight_time == req.flight_time => {
+                        let shift =
+                            (req.target - l.target) - (impact_state.position - l.impact_position);
+                        Some(l.jacobian.lu().solve(&shift).map_or(v, |dv| v + dv))
+                    }
+                    (v, _) => v,
+                };
+                let sol = aero_solve::backward(
+                    &p.ball,
+                    &aero_solve::BackwardRequest {
+                        impact_position: impact_state.position,
+                        velocity_before: impact_state.velocity,
+                        spin_before: impact_state.spin,
+                        target: req.target,
+                        flight_time: req.flight_time,
+                        spin_after_y: req.spin_after_yz.0,
+                        spin_after_z: req.spin_after_yz.1,
+                    },
+                    &aero_solve::BackwardOptions {
+                        initial_guess,
+                        initial_jacobian: warm.landing.map(|l| l.jacobian),
+                        ..aero_solve::BackwardOptions::default()
+                    },
+                )?;
+                // A warm solve that needed no Jacobian returns the given one, or zero.
+                let jacobian = if sol.jacobian != Matrix3::zeros() {
+                    Some(sol.jacobian)
+                } else {
+                    warm.landing.map(|l| l.jacobian)
+                };
+                self.landing = jacobian.map(|jacobian| {
+                    (
+                        sol.velocity_after,
+                        LandingSensitivity {
+                            jacobian,
+                            impact_position: impact_state.position,
+                            target: req.target,
+                            flight_time: req.flight_time,
+                        },
+                    )
+                });
+                (
+                    sol.velocity_after,
+                    sol.warm_start,
+                    sol.iterations,
+                    sol.stats.residual_flights + sol.stats.jacobian_flights,
+                )
+            }
+            Method::Liu => {
+                let (v, _) = layers::backward_liu(
+                    p,
+                    &impact_state,
+                    &req.target,
+                    req.flight_time,
+                    req.spin_after_yz,
+                )?;
+                (v, aero_solve::WarmStart::NotGiven, 0, 0)
+            }
+        };
+        let backward_us = micros(t0);
+
+        // Reset-map inverse, eqs. (9)-(10).
+        let t0 = Instant::now();
+        let paddle = reset_map::inverse(
+            &p.paddle,
+            &reset_map::InverseRequest {
+                velocity_before: impact_state.velocity,
+                spin_before: impact_state.spin,
+                velocity_after: v_after,
+                spin_after_y: req.spin_after_yz.0,
+                spin_after_z: req.spin_after_yz.1,
+            },
+        )?;
+        let reset_us = micros(t0);
+        let n = paddle.normal.into_inner();
+        let impact_position = match req.contact {
+            ContactModel::RadiusAware => impact_state.position - n * p.ball.r,
+            ContactModel::Paper => impact_state.position,
+        };
+
+        // Trajectory, eqs. (12)-(16), over [t_now, t_i − ε], warm-started.
+        let t0 = Instant::now();
+        let t_b = t_i - p.epsilon;
+        let end = BoundaryState {
+            position: impact_position - paddle.velocity * p.epsilon,
+            velocity: paddle.velocity,
+            orientation: paddle.orientation,
+            angular_velocity: Vector3::zeros(),
+        };
+        let mut se3_opts = se3_geodesic::Options {
+            warm_start: warm.shooting,
+            ..se3_geodesic::Options::default()
+        };
+        let mut trajectory = se3_geodesic::plan(start, &end, t_now, t_b, &se3_opts)?;
+        let mut mismatch = start_mismatch(&trajectory, start)?;
+        if mismatch > CONTINUITY_TOLERANCE && trajectory.solver() == SolverUsed::ClosedForm {
+            se3_opts.solver = Solver::Shooting;
+            trajectory = se3_geodesic::plan(start, &end, t_now, t_b, &se3_opts)?;
+            mismatch = start_mismatch(&trajectory, start)?;
+        }
+        if mismatch > CONTINUITY_TOLERANCE {
+            return Err(Error::InvalidField {
+                field: "paddle",
+                reason: format!(
+                    "the replanned trajectory starts {mismatch:.3e} away from the commanded \
+                 state (tolerance {CONTINUITY_TOLERANCE:e})"
+                ),
+            });
+        }
+        let trajectory_us = micros(t0);
+        let motion = PaddleMotion {
+            trajectory,
+            impact_time: t_i,
+            impact_position,
+            impact_velocity: paddle.velocity,
+            impact_orientation: paddle.orientation,
+            delta: p.delta,
+            decay_rate: p.paddle_decay_rate,
+        };
+
+        // The checks: the predicted return, no early contact from t_now, the limits.
+        let (landing_time, landing_position, net_clearance) = predict_return(
+            &p.ball,
+            &BallState::new(impact_state.position, v_after, paddle.spin_after),
+            t_i,
+            req.target.z,
+            &opts,
+        )?;
+        let early = clearance_scan(p, path, &motion)?;
+        if early.clearance <= 0.0 {
+            return Err(Error::EarlyContact {
+                time: early.time,
+                lead: t_i - early.time,
+                penetration: -early.clearance,
+            });
+        }
+        impact::check_limits(&motion, &req.limits)?;
+
+        let stats = ReplanStats {
+            backward: backward_warm,
+            backward_iterations,
+            backward_flights,
+            trajectory: motion.trajectory.stats().warm_start,
+            solver: motion.trajectory.solver(),
+        };
+        let plan = Plan {
+            impact: ImpactPlan {
+                time: t_i,
+                ball_position: impact_state.position,
+                ball_velocity_before: impact_state.velocity,
+                ball_spin_before: impact_state.spin,
+                ball_velocity_after: v_after,
+                ball_spin_after: paddle.spin_after,
+            },
+            paddle: PaddleAtImpact {
+                position: impact_position,
+                orientation: paddle.orientation,
+                velocity: paddle.velocity,
+            },
+            motion,
+            checks: PlanChecks {
+                landing_position,
+                landing_time,
+                net_clearance,
+                lands_on_opponent_court: table::over_opponent_court(&landing_position),
+                early_contact_clearance: early.clearance,
+            },
+            timing: StageTimes {
+                forward: forward_us,
+                backward: backward_us,
+                reset_inverse: reset_us,
+                trajectory: trajectory_us,
+                total: micros(t_start),
+            },
+            ball_start,
+        };
+        Ok(Replanned { plan, stats })
+    }
+}
+
+fn too_late(t_now: f64, t_i: f64, epsilon: f64) -> Error {
+    Error::InvalidField {
+        field: "t_now",
+        reason: format!(
+            "{t_now} s is not before t_i − ε = {} s (t_i = {t_i} s, ε = {epsilon} s)",
+            t_i - epsilon
+        ),
+    }
+}
+
+/// Far from the paddle the early-contact scan steps by the gap over `SPEED_MARGIN` times
+/// the relative-speed bound, up to this, s.
+const SCAN_MAX_STEP: f64 = 0.01;
+/// Below this gap, m, the scan samples every [`CONTACT_CHECK_STEP`] and refines local
+/// minima, as `contact::early_contact_clearance` does everywhere (its `REFINE_BELOW`).
+const SCAN_REFINE_BELOW: f64 = 0.02;
+/// The relative-speed bound of a sample may grow by this factor over a step before the
+/// step is halved.
+const SPEED_MARGIN: f64 = 2.0;
+
+/// The early-contact check of a replan over `[max(t_ball, t_now), t_i − ε]`, on the ball's
+/// hybrid path: the same answer as `contact::early_contact_clearance_on_path` where it
+/// matters, at a fraction of its samples.
+///
+/// The gap `g(t)` (ball surface to paddle disc) changes at most at the relative speed of
+/// the ball and the disc's nearest point, `L = |v_B| + |v_P| + |ω| R_disc`. From a sample
+/// with gap `g` and bound `L` the next sample is `h = g / (2 L)` later (at least 1 ms, at
+/// most 10 ms), so the gap cannot reach zero in between while the bound at most doubles
+/// over the step — which is checked at its end, halving the step otherwise. Below 2 cm the
+/// scan samples every 1 ms and refines each local minimum by golden-section search to
+/// 1e-7 s, as the planner's check does. Returns the smallest gap found (≤ 0: contact, at
+/// the first contact's time).
+fn clearance_scan(
+    params: &PlannerParameters,
+    path: &HybridPath,
+    motion: &PaddleMotion,
+) -> Result<Clearance, Error> {
+    let t_lo = path.t0().max(motion.trajectory.t_a());
+    let t_hi = motion.arc_end();
+    if t_hi <= t_lo {
+        return Ok(Clearance {
+            clearance: f64::INFINITY,
+            time: t_hi,
+        });
+    }
+    let sample = |t: f64| -> Result<(f64, f64), Error> {
+        let pose = motion.eval(t)?;
+        let ball = path.eval(t)?;
+        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &ball.position);
+        let bound = ball.velocity.norm()
+            + pose.velocity.norm()
+            + pose.angular_velocity.norm() * params.paddle_radius;
+        Ok((dist - params.ball.r, bound))
+    };
+    let gap = |t: f64| sample(t).map(|(g, _)| g);
+    let (mut t, (mut g, mut bound)) = (t_lo, sample(t_lo)?);
+    let mut best = Clearance {
+        clearance: g,
+        time: t,
+    };
+    let mut first_contact = (g <= 0.0).then_some(t);
+    // The two previous samples in the fine regime, for the local-minimum test.
+    let mut prev: Option<(f64, f64)> = None;
+    let mut prev2: Option<(f64, f64)> = None;
+    // Each step advances at least 1 ms, except the last; halvings are bounded by the 1 ms
+    // floor (at most log2(10) ≈ 4 per step).
+    while t < t_hi {
+        let mut h = if g < SCAN_REFINE_BELOW {
+            CONTACT_CHECK_STEP
+        } else {
+            (g / (SPEED_MARGIN * bound)).clamp(CONTACT_CHECK_STEP, SCAN_MAX_STEP)
+        };
+        let (t_next, g_next, bound_next) = loop {
+            let t_next = (t + h).min(t_hi);
+            let (g_next, bound_next) = sample(t_next)?;
+            if bound_next <= SPEED_MARGIN * bound || h <= CONTACT_CHECK_STEP {
+                break (t_next, g_next, bound_next);
+            }
+            h = (0.5 * h).max(CONTACT_CHECK_STEP);
+        };
+        if g_next <= 0.0 && first_contact.is_none() {
+            first_contact = Some(t_next);
+        }
+        if g_next < best.clearance {
+            best = Clearance {
+                clearance: g_next,
+                time: t_next,
+            };
+        }
+        if g_next < SCAN_REFINE_BELOW {
+            // A local minimum at the previous sample: refine it.
+            if let (Some((_, gp)), Some((tp2, gp2))) = (prev, prev2)
+                && gp <= g_next
+                && gp <= gp2
+            {
+                let (tm, gm) = golden_min(&gap, tp2, t_next)?;
+                if gm < best.clearance {
+                    best = Clearance {
+                        clearance: gm,
+                        time: tm,
+                    };
+                }
+                if gm <= 0.0 && first_contact.is_none_or(|fc| tm < fc) {
+                    first_contact = Some(tm);
+                }
+            }
+            prev2 = prev;
+            prev = Some((t_next, g_next));
+        } else {
+            (prev, prev2) = (None, None);
+        }
+        (t, g, bound) = (t_next, g_next, bound_next);
+    }
+    if let Some(time) = first_contact {
+        return Ok(Clearance {
+            clearance: best.clearance.min(0.0),
+            time,
+        });
+    }
+    Ok(best)
+}
+
+/// Golden-section minimisation of `f` on `[a, b]` to 1e-7 (units of t), at most 60
+/// iterations (contact.rs has the same, private).
+fn golden_min(
+    f: &impl Fn(f64) -> Result<f64, Error>,
+    mut a: f64,
+    mut b: f64,
+) -> Result<(f64, f64), Error> {
+    const INV_PHI: f64 = 0.618_033_988_749_894_8; // (√5 − 1) / 2
+    let mut c = b - INV_PHI * (b - a);
+    let mut d = a + INV_PHI * (b - a);
+    let (mut fc, mut fd) = (f(c)?, f(d)?);
+    for _ in 0..60 {
+        if (b - a).abs() < 1e-7 {
+            break;
+        }
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - INV_PHI * (b - a);
+            fc = f(c)?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + INV_PHI * (b - a);
+            fd = f(d)?;
+        }
+    }
+    Ok(if fc < fd { (c, fc) } else { (d, fd) })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact;
+    use nalgebra::Rotation3;
+
+    /// The Sec. 6.1 ball (parameters.md) and its path to 0.5 s.
+    fn ball_path(params: &PlannerParameters) -> HybridPath {
+        let s0 = BallState::new(
+            Vector3::new(1.2, 0.7, 0.9),
+            Vector3::new(-3.0, 0.2, 1.5),
+            Vector3::new(0.0, 150.0, 0.0),
+        );
+        HybridPath::new(&params.ball, 0.0, &s0, 0.5, &FlightOptions::planning()).unwrap()
+    }
+
+    /// A paddle moving at constant velocity `u` over [0.2, 0.48] whose centre is at the
+    /// ball's centre plus `offset` at t = 0.3, its normal along `offset` (or x).
+    fn motion_through(path: &HybridPath, offset: Vector3<f64>) -> PaddleMotion {
+        let c = path.eval(0.3).unwrap().position + offset;
+        let u = Vector3::new(0.5, 0.2, 0.1);
+        let normal = if offset.norm() > 0.0 {
+            offset.normalize()
+        } else {
+            Vector3::x()
+        };
+        let orientation = Rotation3::rotation_between(&Vector3::z(), &normal).unwrap();
+        let state = |t: f64| BoundaryState {
+            position: c + u * (t - 0.3),
+            velocity: u,
+            orientation,
+            angular_velocity: Vector3::zeros(),
+        };
+        let trajectory = se3_geodesic::plan(
+            &state(0.2),
+            &state(0.48),
+            0.2,
+            0.48,
+            &se3_geodesic::Options::default(),
+        )
+        .unwrap();
+        PaddleMotion {
+            trajectory,
+            impact_time: 0.5,
+            impact_position: c + u * 0.2,
+            impact_velocity: u,
+            impact_orientation: orientation,
+            delta: 0.02,
+            decay_rate: 50.0,
+        }
+    }
+
+    #[test]
+    fn the_scan_finds_the_contact_the_planners_check_finds() {
+        let params = PlannerParameters::serra2016();
+        let path = ball_path(&params);
+        let m = motion_through(&path, Vector3::zeros());
+        let scan = clearance_scan(&params, &path, &m).unwrap();
+        let full = contact::early_contact_clearance_on_path(&params, &path, &m).unwrap();
+        eprintln!("contact: scan {scan:?}, planner's {full:?}");
+        assert!(scan.clearance <= 0.0 && full.clearance <= 0.0);
+        // Both sample every 1 ms below 2 cm and refine to 1e-7 s.
+        assert!((scan.time - full.time).abs() <= CONTACT_CHECK_STEP);
+        assert!(scan.time < 0.3);
+    }
+
+    #[test]
+    fn a_near_miss_is_refined_to_the_same_clearance() {
+        let params = PlannerParameters::serra2016();
+        let path = ball_path(&params);
+        // At t = 0.3 the ball's centre passes r + 1 cm over the paddle's centre, moving
+        // parallel to the disc and accelerating away from it (the normal is the part of
+        // its acceleration across its relative velocity): the gap's minimum, 1 cm, is
+        // there.
+        let b = |t: f64| path.eval(t).unwrap();
+        let accel = (b(0.301).velocity - b(0.299).velocity) / 0.002;
+        let v_rel = (b(0.3).velocity - Vector3::new(0.5, 0.2, 0.1)).normalize();
+        let n = (accel - v_rel * accel.dot(&v_rel)).normalize();
+        let m = motion_through(&path, -n * (params.ball.r + 0.01));
+        let scan = clearance_scan(&params, &path, &m).unwrap();
+        let full = contact::early_contact_clearance_on_path(&params, &path, &m).unwrap();
+        eprintln!("near miss: scan {scan:?}, planner's {full:?}");
+        assert!(scan.clearance > 0.0 && scan.clearance <= 0.01 + 1e-9);
+        // Golden section to 1e-7 s at a relative speed of ≈ 5 m/s: 1e-6 m apart at most
+        // (the gap is flat at the minimum, so in fact far less).
+        assert!((scan.clearance - full.clearance).abs() <= 1e-6);
+        assert!((scan.time - full.time).abs() <= 1e-3);
+    }
+
+    #[test]
+    fn far_from_the_paddle_the_scan_samples_coarser() {
+        let params = PlannerParameters::serra2016();
+        let path = ball_path(&params);
+        // Half a metre away all along: the scan steps 10 ms there (the planner's check
+        // 1 ms), so its sampled minimum lies above the planner's by at most the gap's
+        // curvature over 5 ms, ½ (v_rel² / d) (5 ms)² ≈ ½ (16 / 0.5) 2.5e-5 ≈ 4e-4 m.
+        let m = motion_through(&path, Vector3::new(0.0, 0.5, 0.0));
+        let scan = clearance_scan(&params, &path, &m).unwrap();
+        let full = contact::early_contact_clearance_on_path(&params, &path, &m).unwrap();
+        eprintln!("far: scan {scan:?}, planner's {full:?}");
+        assert!(scan.clearance > 0.1);
+        assert!(scan.clearance >= full.clearance - 1e-12);
+        assert!(scan.clearance - full.clearance <= 5e-3, "{scan:?} {full:?}");
+    }
+}
