@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use batting_planner::figures::{self, BatchPoint};
+use batting_planner::replan_sim::{self, ReplanConfig};
 use batting_planner::robustness::{
     self, DEFAULT_SIGMA_POSITION, DEFAULT_SIGMA_SPIN_RELATIVE, DEFAULT_SIGMA_VELOCITY, Row, Sigmas,
     Study, StudyConfig, StudyReport, TrialOutcome, VARIANTS,
@@ -85,8 +86,124 @@ pub struct RobustnessArgs {
     /// Leave out the timing, so that two runs' outputs compare byte for byte.
     #[arg(long)]
     pub no_timing: bool,
+    /// Also run the closed loop with a simulated camera and replanning (issue 10), at these
+    /// rates [Hz], comma-separated (e.g. 100,500,1000), beside a single plan from the first
+    /// estimate: more rows, with "replan_rate_hz" set (null for the single plan). The same
+    /// trial seeds for every rate.
+    #[arg(long, value_name = "HZ[,HZ...]", value_delimiter = ',')]
+    pub replan_rate: Vec<f64>,
+    /// With --replan-rate: the camera's measurement rate [Hz].
+    #[arg(long, value_name = "HZ", default_value_t = 500.0)]
+    pub camera_rate: f64,
+    /// With --replan-rate: σ of each measured position component [m].
+    #[arg(
+        long,
+        value_name = "M",
+        allow_negative_numbers = true,
+        default_value_t = 0.002
+    )]
+    pub camera_sigma: f64,
+    /// With --replan-rate: the measurements before the first plan [s].
+    #[arg(long, value_name = "S", default_value_t = 0.05)]
+    pub startup: f64,
     #[command(flatten)]
     pub common: Common,
+}
+
+/// The closed loop with a camera and replanning: one row per configuration, the same trial
+/// seeds in each; trials in parallel, results in trial order.
+fn replan_rows(
+    req: &batting_planner::PlanRequest,
+    a: &RobustnessArgs,
+) -> Result<Vec<replan_sim::ReplanRow>, Failure> {
+    if a.replan_rate.is_empty() {
+        return Ok(Vec::new());
+    }
+    for &hz in &a.replan_rate {
+        if !(hz.is_finite() && hz > 0.0) {
+            return Err(Failure::usage(format!(
+                "--replan-rate: {hz} Hz must be finite and > 0"
+            )));
+        }
+    }
+    let base = ReplanConfig {
+        position_sigma: a.camera_sigma,
+        camera_rate_hz: a.camera_rate,
+        startup: a.startup,
+        ..ReplanConfig::default()
+    };
+    let mut configs = vec![base];
+    configs.extend(a.replan_rate.iter().map(|&hz| ReplanConfig {
+        replan_rate_hz: Some(hz),
+        ..base
+    }));
+    let trials = a.trials as u64;
+    let work = || {
+        configs
+            .iter()
+            .map(|cfg| {
+                let results: Vec<_> = (0..trials)
+                    .into_par_iter()
+                    .map(|k| replan_sim::run_trial(req, cfg, a.seed.wrapping_add(k)))
+                    .collect();
+                replan_sim::aggregate(cfg, &results)
+            })
+            .collect::<Vec<_>>()
+    };
+    Ok(match a.threads {
+        None => work(),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(usize::from(n))
+            .build()
+            .map_err(|e| Failure::failed(format!("starting {n} worker threads: {e}")))?
+            .install(work),
+    })
+}
+
+/// The replanning rows as a readable table.
+fn replan_table(rows: &[replan_sim::ReplanRow]) -> String {
+    let mut t = String::new();
+    if rows.is_empty() {
+        return t;
+    }
+    let _ = writeln!(
+        t,
+        "\nclosed loop with a simulated camera ({} Hz, σ = {} m per component), method full, \
+         radius-aware contact; landing error in mm:",
+        rows[0].camera_rate_hz, rows[0].position_sigma_m
+    );
+    let _ = writeln!(
+        t,
+        "{:>12} {:>8} {:>8} {:>8} {:>7} {:>7} {:>9} {:>16} {:>7}",
+        "replanning",
+        "median",
+        "p90",
+        "p99",
+        "<=5cm",
+        "<=10cm",
+        "net+court",
+        "planning/stroke",
+        "failed"
+    );
+    for r in rows {
+        let rate = r
+            .replan_rate_hz
+            .map_or_else(|| "single".to_owned(), |hz| format!("{hz} Hz"));
+        let _ = writeln!(
+            t,
+            "{:>12} {:>8} {:>8} {:>8} {:>6.1}% {:>6.1}% {:>8.1}% {:>13.2} ms {:>7}",
+            rate,
+            mm(r.landing_error_m.median),
+            mm(r.landing_error_m.p90),
+            mm(r.landing_error_m.p99),
+            100.0 * r.within_5cm,
+            100.0 * r.within_10cm,
+            100.0 * r.cleared_net_and_on_court,
+            r.planning_us_per_stroke * 1e-3,
+            r.failed
+        );
+    }
+    t
 }
 
 /// Wall-clock measures of a study.
@@ -354,11 +471,49 @@ pub fn run(a: &RobustnessArgs) -> Result<String, Failure> {
     if let Some(path) = &a.plot {
         plot(&study, &name, path)?;
     }
+    let replans = replan_rows(&req, a)?;
     let out = RobustnessOutput {
         report: study.report,
         timing: (!a.no_timing).then_some(timing),
     };
-    crate::render(a.common.json, &out, |o| table(o, &name))
+    if replans.is_empty() {
+        return crate::render(a.common.json, &out, |o| table(o, &name));
+    }
+    if a.common.json {
+        // The replanning rows join the study's `rows` (issue 10), marked by
+        // "replan_rate_hz" (null: the single plan from the first estimate) and labelled
+        // with their experiment, the camera closed loop.
+        let mut v = serde_json::to_value(&out).map_err(|e| Failure::failed(e.to_string()))?;
+        let rows = v
+            .get_mut("rows")
+            .and_then(|r| r.as_array_mut())
+            .ok_or_else(|| Failure::failed("the study report has no rows".to_string()))?;
+        for r in &replans {
+            let mut row = serde_json::to_value(r).map_err(|e| Failure::failed(e.to_string()))?;
+            if let Some(o) = row.as_object_mut() {
+                o.insert("experiment".into(), "camera-replanning".into());
+                o.insert("method".into(), "full".into());
+                o.insert("contact".into(), "radius-aware".into());
+                if a.no_timing {
+                    // Wall-clock fields: left out so that outputs compare byte for byte.
+                    for k in [
+                        "planning_us_per_stroke",
+                        "planning_us_per_plan",
+                        "estimation_us_per_stroke",
+                    ] {
+                        o.remove(k);
+                    }
+                }
+            }
+            rows.push(row);
+        }
+        let mut text =
+            serde_json::to_string_pretty(&v).map_err(|e| Failure::failed(e.to_string()))?;
+        text.push('\n');
+        Ok(text)
+    } else {
+        Ok(format!("{}{}", table(&out, &name), replan_table(&replans)))
+    }
 }
 
 #[cfg(test)]

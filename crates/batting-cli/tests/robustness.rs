@@ -177,3 +177,59 @@ fn bad_requests_fail_with_one_line() {
         &["ball", "track"],
     );
 }
+
+#[test]
+fn replanning_rows_join_the_study_and_beat_the_single_plan() {
+    // Issue 10: with a 2 mm camera, replanning at 100 Hz must land closer than the single
+    // plan from the first 50 ms of measurements (the single plan's estimate is from 25
+    // frames; by t_i − ε the replans have seen ~10x more). Few trials keep the test fast.
+    let file = reference("paper-6-1.json");
+    let args = [
+        "robustness",
+        &file,
+        "--trials",
+        "12",
+        "--replan-rate",
+        "100",
+        "--json",
+        "--no-timing",
+    ];
+    let one = run_with_threads("1", &args);
+    let two = run_with_threads("2", &args);
+    assert_eq!(
+        one.stdout, two.stdout,
+        "replanning rows depend on the thread count"
+    );
+    let v = ok_json(&one);
+    let rows = v["rows"].as_array().unwrap();
+    // Four study variants, then the single plan and the 100 Hz replanning.
+    assert_eq!(rows.len(), 6, "{v}");
+    let single = &rows[4];
+    let replan = &rows[5];
+    assert!(single["replan_rate_hz"].is_null());
+    assert_eq!(replan["replan_rate_hz"].as_f64(), Some(100.0));
+    assert_eq!(replan["experiment"], "camera-replanning");
+    // Timing fields are left out with --no-timing, present without it.
+    assert!(replan.get("planning_us_per_stroke").is_none());
+    let med = |r: &Value| r["landing_error_m"]["median"].as_f64().unwrap();
+    assert!(
+        med(replan) < med(single),
+        "{} vs {}",
+        med(replan),
+        med(single)
+    );
+    assert_eq!(replan["failed"].as_u64(), Some(0));
+    let timed = ok_json(&batting(
+        &[
+            "robustness",
+            &file,
+            "--trials",
+            "2",
+            "--replan-rate",
+            "100",
+            "--json",
+        ],
+        None,
+    ));
+    assert!(timed["rows"][5]["planning_us_per_stroke"].as_f64().unwrap() > 0.0);
+}
