@@ -263,11 +263,41 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         ImpactSelection::Time => req.impact_time,
         _ => ball_start.0 + impact::PREDICTION_HORIZON,
     };
-    let path = HybridPath::new(&p.ball, ball_start.0, &ball_start.1, horizon, &opts)?;
-    let (t_i, impact_state, on_path) = match req.impact {
-        ImpactSelection::Time => {
+    // At a fixed impact time, a ball that neither comes down to table height nor crosses
+    // the net plane before t_i flies freely (the paper's case): one flight with those two
+    // stops decides it, and the hybrid path (bounces, net) is only built otherwise.
+    let free_flight = match req.impact {
+        ImpactSelection::Time if req.impact_time > ball_start.0 => {
+            let stops = Stops {
+                touchdown_z: Some(p.ball.r),
+                plane_x: Some((table::NET_X, Direction::Either)),
+            };
+            let end = ball_dynamics::fly(
+                &p.ball,
+                &ball_start.1,
+                req.impact_time - ball_start.0,
+                &stops,
+                &opts,
+            )?;
+            (end.reason == StopReason::TimeLimit).then(|| direct_impact.unwrap_or(end.state))
+        }
+        _ => None,
+    };
+    let path = match free_flight {
+        Some(_) => None,
+        None => Some(HybridPath::new(
+            &p.ball,
+            ball_start.0,
+            &ball_start.1,
+            horizon,
+            &opts,
+        )?),
+    };
+    let (t_i, impact_state, on_path) = match (free_flight, &path, req.impact) {
+        (Some(at), _, _) => (req.impact_time, at, false),
+        (None, Some(path), ImpactSelection::Time) => {
             let t_i = req.impact_time;
-            impact::check_time(&path, t_i)?;
+            impact::check_time(path, t_i)?;
             if path.bounces().is_empty() {
                 // No bounce before t_i: the direct flight, as in the paper.
                 let at = match direct_impact {
@@ -279,20 +309,27 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
                 (t_i, path.eval(t_i)?, true)
             }
         }
-        ImpactSelection::Plane { x, z_min } => {
-            let (t, at) = impact::select_plane(&path, x, z_min)?;
+        (None, Some(path), ImpactSelection::Plane { x, z_min }) => {
+            let (t, at) = impact::select_plane(path, x, z_min)?;
             if t <= earliest {
                 return Err(UnreturnableReason::TooEarly { time: t, earliest }.into());
             }
             (t, at, true)
         }
-        ImpactSelection::Workspace(ws) => {
-            let choice = impact::select_in_workspace(&path, &ws, earliest, |t| {
+        (None, Some(path), ImpactSelection::Workspace(ws)) => {
+            let choice = impact::select_in_workspace(path, &ws, earliest, |t| {
                 let at = path.eval(t)?;
                 let st = stroke(req, &at, t, SEARCH_LANDING_TOLERANCE)?;
                 objective_value(ws.objective, &st)
             })?;
             (choice.time, path.eval(choice.time)?, true)
+        }
+        // The hybrid path is built whenever free flight is not: this arm is never taken.
+        (None, None, _) => {
+            return Err(Error::InvalidField {
+                field: "impact",
+                reason: "no prediction of the incoming ball was made".into(),
+            });
         }
     };
     let forward_us = micros(t0);
@@ -337,8 +374,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         &opts,
     )?;
     check_descending_arrival(req, &v_after, landing_time, &landing_position, t_i)?;
-    let early_contact_clearance = if on_path {
-        crate::contact::early_contact_clearance_on_path(p, &path, &motion)?
+    let early_contact_clearance = if let (true, Some(path)) = (on_path, &path) {
+        crate::contact::early_contact_clearance_on_path(p, path, &motion)?
     } else {
         crate::contact::early_contact_clearance(p, &ball_start, &motion)?
     };
