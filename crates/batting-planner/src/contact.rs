@@ -130,7 +130,7 @@ pub fn early_contact_clearance(
         t_hi.max(*tb0),
         &FlightOptions::planning(),
     )?;
-    clearance_along(params, *tb0, |t| Ok(path.eval(t).position), motion)
+    clearance_along(params, *tb0, |t| Ok(path.eval(t)), motion)
 }
 
 /// [`early_contact_clearance`] for a ball on a hybrid path through table bounces (built
@@ -140,12 +140,25 @@ pub fn early_contact_clearance_on_path(
     path: &HybridPath,
     motion: &PaddleMotion,
 ) -> Result<Clearance, Error> {
-    clearance_along(params, path.t0(), |t| Ok(path.eval(t)?.position), motion)
+    clearance_along(params, path.t0(), |t| Ok(path.eval(t)?), motion)
 }
 
-/// The clearance check for a ball known from `tb0` (s) on, whose centre at `t` is
-/// `position_at(t)`.
-fn clearance_along(
+/// The fixed-step reference of the check: every [`CONTACT_CHECK_STEP`] over the whole arc,
+/// each close local minimum refined (what [`early_contact_clearance_on_path`] does only
+/// near the paddle). The tests compare the adaptive scan with it.
+#[cfg(test)]
+pub(crate) fn fixed_step_clearance_on_path(
+    params: &PlannerParameters,
+    path: &HybridPath,
+    motion: &PaddleMotion,
+) -> Result<Clearance, Error> {
+    clearance_fixed_step(params, path.t0(), |t| Ok(path.eval(t)?.position), motion)
+}
+
+/// The fixed-step clearance check for a ball known from `tb0` (s) on, whose centre at `t`
+/// is `position_at(t)`.
+#[cfg(test)]
+fn clearance_fixed_step(
     params: &PlannerParameters,
     tb0: f64,
     position_at: impl Fn(f64) -> Result<Vector3<f64>, Error>,
@@ -212,6 +225,116 @@ fn clearance_along(
     Ok(best)
 }
 
+/// Far from the paddle the scan steps by the gap over `SPEED_MARGIN` times the
+/// relative-speed bound, up to this, s.
+const SCAN_MAX_STEP: f64 = 0.01;
+/// The relative-speed bound of a sample may grow by this factor over a step before the
+/// step is halved.
+const SPEED_MARGIN: f64 = 2.0;
+
+/// The clearance check for a ball known from `tb0` (s) on, whose state at `t` is
+/// `ball_at(t)`, over `[max(tb0, t_a), t_i − ε]`.
+///
+/// The gap `g(t)` (ball surface to paddle disc) changes at most at the relative speed of
+/// the ball and the disc's nearest point, `L = |v_B| + |v_P| + |ω| R_disc`. From a sample
+/// with gap `g` and bound `L` the next sample is `h = g / (2 L)` later (at least 1 ms, at
+/// most 10 ms), so the gap cannot reach zero in between while the bound at most doubles
+/// over the step — which is checked at its end, halving the step otherwise. Below
+/// [`REFINE_BELOW`] the scan samples every [`CONTACT_CHECK_STEP`] and refines each local
+/// minimum by golden-section search to 1e-7 s. Returns the smallest gap found (≤ 0:
+/// contact, at the first contact's time).
+fn clearance_along(
+    params: &PlannerParameters,
+    tb0: f64,
+    ball_at: impl Fn(f64) -> Result<BallState, Error>,
+    motion: &PaddleMotion,
+) -> Result<Clearance, Error> {
+    let t_lo = tb0.max(motion.trajectory.t_a());
+    let t_hi = motion.arc_end();
+    if t_hi <= t_lo {
+        return Ok(Clearance {
+            clearance: f64::INFINITY,
+            time: t_hi,
+        });
+    }
+    let sample = |t: f64| -> Result<(f64, f64), Error> {
+        let pose = motion.eval(t)?;
+        let ball = ball_at(t)?;
+        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &ball.position);
+        let bound = ball.velocity.norm()
+            + pose.velocity.norm()
+            + pose.angular_velocity.norm() * params.paddle_radius;
+        Ok((dist - params.ball.r, bound))
+    };
+    let gap = |t: f64| sample(t).map(|(g, _)| g);
+    let (mut t, (mut g, mut bound)) = (t_lo, sample(t_lo)?);
+    let mut best = Clearance {
+        clearance: g,
+        time: t,
+    };
+    let mut first_contact = (g <= 0.0).then_some(t);
+    // The two previous samples in the fine regime, for the local-minimum test.
+    let mut prev: Option<(f64, f64)> = None;
+    let mut prev2: Option<(f64, f64)> = None;
+    // Each step advances at least 1 ms, except the last; halvings are bounded by the 1 ms
+    // floor (at most log2(10) ≈ 4 per step).
+    while t < t_hi {
+        let mut h = if g < REFINE_BELOW {
+            CONTACT_CHECK_STEP
+        } else {
+            (g / (SPEED_MARGIN * bound)).clamp(CONTACT_CHECK_STEP, SCAN_MAX_STEP)
+        };
+        let (t_next, g_next, bound_next) = loop {
+            let t_next = (t + h).min(t_hi);
+            let (g_next, bound_next) = sample(t_next)?;
+            if bound_next <= SPEED_MARGIN * bound || h <= CONTACT_CHECK_STEP {
+                break (t_next, g_next, bound_next);
+            }
+            h = (0.5 * h).max(CONTACT_CHECK_STEP);
+        };
+        if g_next <= 0.0 && first_contact.is_none() {
+            first_contact = Some(t_next);
+        }
+        if g_next < best.clearance {
+            best = Clearance {
+                clearance: g_next,
+                time: t_next,
+            };
+        }
+        if g_next < REFINE_BELOW {
+            // A local minimum at the previous sample: refine it.
+            if let (Some((_, gp)), Some((tp2, gp2))) = (prev, prev2)
+                && gp <= g_next
+                && gp <= gp2
+            {
+                let (tm, gm) = golden_min(&gap, tp2, t_next)?;
+                if gm < best.clearance {
+                    best = Clearance {
+                        clearance: gm,
+                        time: tm,
+                    };
+                }
+                if gm <= 0.0 && first_contact.is_none_or(|fc| tm < fc) {
+                    first_contact = Some(tm);
+                }
+            }
+            prev2 = prev;
+            prev = Some((t_next, g_next));
+        } else {
+            (prev, prev2) = (None, None);
+        }
+        (t, g, bound) = (t_next, g_next, bound_next);
+    }
+    if let Some(time) = first_contact {
+        return Ok(Clearance {
+            clearance: best.clearance.min(0.0),
+            time,
+        });
+    }
+    Ok(best)
+}
+
+#[cfg(test)]
 impl Clearance {
     fn min(self, other: Self) -> Self {
         if self.clearance < other.clearance {

@@ -53,7 +53,7 @@ use ball_dynamics::{BallState, FlightOptions, table};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use se3_geodesic::{BoundaryState, ShootingGuess, Solver, SolverUsed};
 
-use crate::contact::{CONTACT_CHECK_STEP, Clearance, distance_to_disc};
+use crate::contact::{self, Clearance};
 use crate::impact::{self, ImpactSelection};
 use crate::params::PlannerParameters;
 use crate::planner::{ImpactPlan, PaddleAtImpact, Plan, PlanChecks, StageTimes, predict_return};
@@ -612,148 +612,15 @@ fn too_late(t_now: f64, t_i: f64, epsilon: f64) -> Error {
     }
 }
 
-/// Far from the paddle the early-contact scan steps by the gap over `SPEED_MARGIN` times
-/// the relative-speed bound, up to this, s.
-const SCAN_MAX_STEP: f64 = 0.01;
-/// Below this gap, m, the scan samples every [`CONTACT_CHECK_STEP`] and refines local
-/// minima, as `contact::early_contact_clearance` does everywhere (its `REFINE_BELOW`).
-const SCAN_REFINE_BELOW: f64 = 0.02;
-/// The relative-speed bound of a sample may grow by this factor over a step before the
-/// step is halved.
-const SPEED_MARGIN: f64 = 2.0;
-
 /// The early-contact check of a replan over `[max(t_ball, t_now), t_i − ε]`, on the ball's
-/// hybrid path: the same answer as `contact::early_contact_clearance_on_path` where it
-/// matters, at a fraction of its samples.
-///
-/// The gap `g(t)` (ball surface to paddle disc) changes at most at the relative speed of
-/// the ball and the disc's nearest point, `L = |v_B| + |v_P| + |ω| R_disc`. From a sample
-/// with gap `g` and bound `L` the next sample is `h = g / (2 L)` later (at least 1 ms, at
-/// most 10 ms), so the gap cannot reach zero in between while the bound at most doubles
-/// over the step — which is checked at its end, halving the step otherwise. Below 2 cm the
-/// scan samples every 1 ms and refines each local minimum by golden-section search to
-/// 1e-7 s, as the planner's check does. Returns the smallest gap found (≤ 0: contact, at
-/// the first contact's time).
+/// hybrid path: the planner's own adaptive scan
+/// ([`contact::early_contact_clearance_on_path`]).
 fn clearance_scan(
     params: &PlannerParameters,
     path: &HybridPath,
     motion: &PaddleMotion,
 ) -> Result<Clearance, Error> {
-    let t_lo = path.t0().max(motion.trajectory.t_a());
-    let t_hi = motion.arc_end();
-    if t_hi <= t_lo {
-        return Ok(Clearance {
-            clearance: f64::INFINITY,
-            time: t_hi,
-        });
-    }
-    let sample = |t: f64| -> Result<(f64, f64), Error> {
-        let pose = motion.eval(t)?;
-        let ball = path.eval(t)?;
-        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &ball.position);
-        let bound = ball.velocity.norm()
-            + pose.velocity.norm()
-            + pose.angular_velocity.norm() * params.paddle_radius;
-        Ok((dist - params.ball.r, bound))
-    };
-    let gap = |t: f64| sample(t).map(|(g, _)| g);
-    let (mut t, (mut g, mut bound)) = (t_lo, sample(t_lo)?);
-    let mut best = Clearance {
-        clearance: g,
-        time: t,
-    };
-    let mut first_contact = (g <= 0.0).then_some(t);
-    // The two previous samples in the fine regime, for the local-minimum test.
-    let mut prev: Option<(f64, f64)> = None;
-    let mut prev2: Option<(f64, f64)> = None;
-    // Each step advances at least 1 ms, except the last; halvings are bounded by the 1 ms
-    // floor (at most log2(10) ≈ 4 per step).
-    while t < t_hi {
-        let mut h = if g < SCAN_REFINE_BELOW {
-            CONTACT_CHECK_STEP
-        } else {
-            (g / (SPEED_MARGIN * bound)).clamp(CONTACT_CHECK_STEP, SCAN_MAX_STEP)
-        };
-        let (t_next, g_next, bound_next) = loop {
-            let t_next = (t + h).min(t_hi);
-            let (g_next, bound_next) = sample(t_next)?;
-            if bound_next <= SPEED_MARGIN * bound || h <= CONTACT_CHECK_STEP {
-                break (t_next, g_next, bound_next);
-            }
-            h = (0.5 * h).max(CONTACT_CHECK_STEP);
-        };
-        if g_next <= 0.0 && first_contact.is_none() {
-            first_contact = Some(t_next);
-        }
-        if g_next < best.clearance {
-            best = Clearance {
-                clearance: g_next,
-                time: t_next,
-            };
-        }
-        if g_next < SCAN_REFINE_BELOW {
-            // A local minimum at the previous sample: refine it.
-            if let (Some((_, gp)), Some((tp2, gp2))) = (prev, prev2)
-                && gp <= g_next
-                && gp <= gp2
-            {
-                let (tm, gm) = golden_min(&gap, tp2, t_next)?;
-                if gm < best.clearance {
-                    best = Clearance {
-                        clearance: gm,
-                        time: tm,
-                    };
-                }
-                if gm <= 0.0 && first_contact.is_none_or(|fc| tm < fc) {
-                    first_contact = Some(tm);
-                }
-            }
-            prev2 = prev;
-            prev = Some((t_next, g_next));
-        } else {
-            (prev, prev2) = (None, None);
-        }
-        (t, g, bound) = (t_next, g_next, bound_next);
-    }
-    if let Some(time) = first_contact {
-        return Ok(Clearance {
-            clearance: best.clearance.min(0.0),
-            time,
-        });
-    }
-    Ok(best)
-}
-
-/// Golden-section minimisation of `f` on `[a, b]` to 1e-7 (units of t), at most 60
-/// iterations (contact.rs has the same, private).
-fn golden_min(
-    f: &impl Fn(f64) -> Result<f64, Error>,
-    mut a: f64,
-    mut b: f64,
-) -> Result<(f64, f64), Error> {
-    const INV_PHI: f64 = 0.618_033_988_749_894_8; // (√5 − 1) / 2
-    let mut c = b - INV_PHI * (b - a);
-    let mut d = a + INV_PHI * (b - a);
-    let (mut fc, mut fd) = (f(c)?, f(d)?);
-    for _ in 0..60 {
-        if (b - a).abs() < 1e-7 {
-            break;
-        }
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - INV_PHI * (b - a);
-            fc = f(c)?;
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + INV_PHI * (b - a);
-            fd = f(d)?;
-        }
-    }
-    Ok(if fc < fd { (c, fc) } else { (d, fd) })
+    contact::early_contact_clearance_on_path(params, path, motion)
 }
 
 #[cfg(test)]
@@ -814,11 +681,11 @@ mod tests {
         let path = ball_path(&params);
         let m = motion_through(&path, Vector3::zeros());
         let scan = clearance_scan(&params, &path, &m).unwrap();
-        let full = contact::early_contact_clearance_on_path(&params, &path, &m).unwrap();
+        let full = contact::fixed_step_clearance_on_path(&params, &path, &m).unwrap();
         eprintln!("contact: scan {scan:?}, planner's {full:?}");
         assert!(scan.clearance <= 0.0 && full.clearance <= 0.0);
         // Both sample every 1 ms below 2 cm and refine to 1e-7 s.
-        assert!((scan.time - full.time).abs() <= CONTACT_CHECK_STEP);
+        assert!((scan.time - full.time).abs() <= contact::CONTACT_CHECK_STEP);
         assert!(scan.time < 0.3);
     }
 
@@ -836,7 +703,7 @@ mod tests {
         let n = (accel - v_rel * accel.dot(&v_rel)).normalize();
         let m = motion_through(&path, -n * (params.ball.r + 0.01));
         let scan = clearance_scan(&params, &path, &m).unwrap();
-        let full = contact::early_contact_clearance_on_path(&params, &path, &m).unwrap();
+        let full = contact::fixed_step_clearance_on_path(&params, &path, &m).unwrap();
         eprintln!("near miss: scan {scan:?}, planner's {full:?}");
         assert!(scan.clearance > 0.0 && scan.clearance <= 0.01 + 1e-9);
         // Golden section to 1e-7 s at a relative speed of ≈ 5 m/s: 1e-6 m apart at most
@@ -854,7 +721,7 @@ mod tests {
         // curvature over 5 ms, ½ (v_rel² / d) (5 ms)² ≈ ½ (16 / 0.5) 2.5e-5 ≈ 4e-4 m.
         let m = motion_through(&path, Vector3::new(0.0, 0.5, 0.0));
         let scan = clearance_scan(&params, &path, &m).unwrap();
-        let full = contact::early_contact_clearance_on_path(&params, &path, &m).unwrap();
+        let full = contact::fixed_step_clearance_on_path(&params, &path, &m).unwrap();
         eprintln!("far: scan {scan:?}, planner's {full:?}");
         assert!(scan.clearance > 0.1);
         assert!(scan.clearance >= full.clearance - 1e-12);
