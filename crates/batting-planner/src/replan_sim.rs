@@ -37,19 +37,17 @@
 use std::time::Instant;
 
 use aero_solve::Measurement;
-use ball_dynamics::hybrid::{HybridPath, MAX_BOUNCES};
-use ball_dynamics::{BallState, FlightOptions, FullModel, table};
-use nalgebra::{SVector, Vector3};
-use rk45::{Control, Direction, Events};
+use ball_dynamics::hybrid::HybridPath;
+use ball_dynamics::{BallState, FlightOptions};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::contact;
-use crate::planner::{ImpactPlan, Plan, predict_return};
+use crate::planner::{ImpactPlan, Plan};
 use crate::replan::{ReplanOptions, Replanner, WarmGuess};
 use crate::scenario::{
     BallSource, DEFAULT_POSITION_SIGMA, DEFAULT_VELOCITY_SIGMA, PaddleStart, PlanRequest,
 };
-use crate::simulate::{Contact, Outcome, SimulationReport};
+use crate::simulate::{CONTACT_HORIZON, SimulationReport};
 use crate::stroke::PaddlePose;
 use crate::{Error, layers};
 
@@ -271,12 +269,6 @@ fn truth_of(req: &PlanRequest) -> Result<(f64, BallState), Error> {
 /// this close after a tick (s) counts as arrived (the rounding of `k / rate`).
 const CLOCK_SLACK: f64 = 1e-9;
 
-/// How long after the planned impact the simulation looks for a contact, s (as
-/// `simulate`'s `CONTACT_HORIZON`).
-const CONTACT_HORIZON: f64 = 0.3;
-/// Largest integration step of the simulated approach, s (as `simulate`'s `SIM_MAX_STEP`).
-const SIM_MAX_STEP: f64 = 2e-3;
-
 /// One closed-loop trial of `req` (fixed-time impact selection; its ball is the truth) with
 /// the settings `cfg`, the measurement noise drawn from `seed`. See the module docs. The
 /// result depends only on `(req, cfg, seed)`, except for the measured wall times.
@@ -429,8 +421,8 @@ pub fn run_trial_with_motion(
 }
 
 /// The true ball `truth` (state at its time; `path` its hybrid path to beyond the contact
-/// horizon) against the composed paddle `motion`: `simulate`'s contact logic for a
-/// composed motion (the measures against the planned impact `planned`).
+/// horizon) against the composed paddle `motion`, by [`crate::simulate::simulate_motion`]
+/// (the measures against the planned impact `planned`).
 pub fn simulate_composed(
     req: &PlanRequest,
     truth: (f64, BallState),
@@ -438,115 +430,7 @@ pub fn simulate_composed(
     motion: &ComposedMotion,
     planned: &ImpactPlan,
 ) -> Result<SimulationReport, Error> {
-    let p = &req.params;
-    let (t0, s0) = truth;
-    let r = p.ball.r;
-    let events = Events {
-        g: |t: f64, y: &SVector<f64, 6>| match motion.eval(t) {
-            // Signed distance of the ball centre from the paddle's front face, minus r.
-            Ok(pose) => {
-                let c = Vector3::new(y[0], y[1], y[2]);
-                [pose.normal().dot(&(c - pose.position)) - r]
-            }
-            Err(_) => [1.0],
-        },
-        direction: [Direction::Falling],
-    };
-    let opts = rk45::Options {
-        h_max: SIM_MAX_STEP,
-        ..FlightOptions::planning().integrator
-    };
-    let t_end = planned.time + p.delta + CONTACT_HORIZON;
-    // The arcs: the start, then the state leaving each bounce before t_end.
-    let mut arcs = [(t0, s0); MAX_BOUNCES + 1];
-    let mut n_arcs = 1;
-    for b in path.bounces().iter().filter(|b| b.t < t_end) {
-        arcs[n_arcs] = (b.t, b.after);
-        n_arcs += 1;
-    }
-    let mut contact_pose = None;
-    let mut stopped = None;
-    let mut spin = s0.spin;
-    for k in 0..n_arcs {
-        let (ta, sa) = arcs[k];
-        let tb = if k + 1 < n_arcs { arcs[k + 1].0 } else { t_end };
-        let model = FullModel {
-            params: p.ball,
-            spin: sa.spin,
-        };
-        let sol =
-            rk45::integrate_with_events(&model, ta, sa.to_vector(), tb, &opts, &events, |hit| {
-                let Ok(pose) = motion.eval(hit.t) else {
-                    return Control::Continue;
-                };
-                let c = Vector3::new(hit.y[0], hit.y[1], hit.y[2]);
-                let (_, d) = contact::distance_to_disc(&pose, p.paddle_radius, &c);
-                let n = pose.normal();
-                let rho = ((c - pose.position) - n * d).norm();
-                if rho <= p.paddle_radius {
-                    contact_pose = Some(pose);
-                    Control::Stop
-                } else {
-                    Control::Continue
-                }
-            })?;
-        if sol.stopped_by.is_some() {
-            stopped = sol.stopped_by;
-            spin = sa.spin;
-            break;
-        }
-    }
-    let (Some(hit), Some(pose)) = (stopped, contact_pose) else {
-        return Ok(SimulationReport {
-            outcome: Outcome::Miss,
-            contact: None,
-            landing: None,
-            impact_time_error: None,
-            impact_position_error: None,
-            landing_time_error: None,
-            landing_position_error: None,
-            cleared_net: false,
-            landed_on_opponent_court: false,
-        });
-    };
-    let before = BallState::from_vector(&hit.y, spin);
-    let n = pose.normal();
-    // The reset map with the velocity of the paddle's material point at the contact.
-    let contact_point = before.position - n * r;
-    let after = reset_map::forward(
-        &p.paddle,
-        &reset_map::BallState {
-            velocity: before.velocity,
-            spin: before.spin,
-        },
-        &reset_map::PaddleState {
-            orientation: pose.orientation,
-            velocity: pose.point_velocity(&contact_point),
-        },
-    )?;
-    let after = BallState::new(before.position, after.velocity, after.spin);
-    let (t_land, p_land, net) = predict_return(
-        &p.ball,
-        &after,
-        hit.t,
-        req.target.z,
-        &FlightOptions::planning(),
-    )?;
-    Ok(SimulationReport {
-        outcome: Outcome::Returned,
-        contact: Some(Contact {
-            time: hit.t,
-            ball_position: before.position,
-            after,
-        }),
-        landing: Some((t_land, p_land)),
-        impact_time_error: Some(planned.time - hit.t),
-        impact_position_error: Some((planned.ball_position - before.position).norm()),
-        landing_time_error: Some(planned.time + req.flight_time - t_land),
-        landing_position_error: Some((p_land - req.target).norm()),
-        cleared_net: net.is_some_and(|c| c > 0.0),
-        landed_on_opponent_court: table::over_opponent_court(&p_land),
-    })
+    crate::simulate::simulate_motion(req, truth, path.bounces(), planned, |t| motion.eval(t))
 }
 
 /// Nearest-rank percentiles of the landing error over the returned balls, m (`null` when

@@ -2,13 +2,14 @@
 //! plan's commanded motion, and the rebound happens where they actually meet. It measures
 //! what the seed paper's Sec. 6.1 and Tables 3-5 measure.
 
-use ball_dynamics::hybrid::{HybridPath, MAX_BOUNCES};
+use ball_dynamics::hybrid::{Bounce, HybridPath, MAX_BOUNCES};
 use ball_dynamics::{BallState, FlightOptions, FullModel, table};
 use nalgebra::{SVector, Vector3};
 use rk45::{Control, Direction, Events, Options};
 
-use crate::planner::{Plan, predict_return};
+use crate::planner::{ImpactPlan, Plan, predict_return};
 use crate::scenario::PlanRequest;
+use crate::stroke::PaddlePose;
 use crate::{Error, contact};
 
 /// How the simulated stroke ended.
@@ -55,7 +56,7 @@ pub struct SimulationReport {
 }
 
 /// How long after the planned impact the simulator keeps looking for a contact, s.
-const CONTACT_HORIZON: f64 = 0.3;
+pub(crate) const CONTACT_HORIZON: f64 = 0.3;
 /// Largest integration step of the simulated approach, s: the paddle sweeps through the
 /// ball's path, and the contact event is detected by a sign change over each step.
 const SIM_MAX_STEP: f64 = 2e-3;
@@ -72,14 +73,43 @@ const MAX_SIM_ARCS: usize = MAX_BOUNCES + 1;
 /// state leaving a bounce) is integrated with the paddle-contact event, until the paddle
 /// meets the ball. A ball that does not bounce is one arc, as before.
 pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Error> {
-    let p = &req.params;
     let (t0, s0) = plan.ball_start;
-    let motion = &plan.motion;
+    let t_end = plan.impact.time + req.params.delta + CONTACT_HORIZON;
+    let path = if t_end > t0 {
+        Some(HybridPath::new(
+            &req.params.ball,
+            t0,
+            &s0,
+            t_end,
+            &FlightOptions::planning(),
+        )?)
+    } else {
+        None
+    };
+    let bounces = path.as_ref().map_or(&[][..], |p| p.bounces());
+    simulate_motion(req, (t0, s0), bounces, &plan.impact, |t| {
+        plan.motion.eval(t)
+    })
+}
+
+/// The closed loop for any commanded paddle motion (`motion(t)`, e.g. a plan's, or the
+/// composition of replans): the true ball `truth` (its state at its time, and `bounces`, its
+/// table bounces from its hybrid path) flies against the paddle; the measures are taken
+/// against the planned impact `planned`.
+pub fn simulate_motion(
+    req: &PlanRequest,
+    truth: (f64, BallState),
+    bounces: &[Bounce],
+    planned: &ImpactPlan,
+    motion: impl Fn(f64) -> Result<PaddlePose, Error>,
+) -> Result<SimulationReport, Error> {
+    let p = &req.params;
+    let (t0, s0) = truth;
     let r = p.ball.r;
     let events = Events {
         g: |t: f64, y: &SVector<f64, 6>| {
             // Signed distance of the ball centre from the paddle's front face, minus r.
-            match motion.eval(t) {
+            match motion(t) {
                 Ok(pose) => {
                     let c = Vector3::new(y[0], y[1], y[2]);
                     [pose.normal().dot(&(c - pose.position)) - r]
@@ -93,16 +123,17 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
         h_max: SIM_MAX_STEP,
         ..FlightOptions::planning().integrator
     };
-    let t_end = plan.impact.time + p.delta + CONTACT_HORIZON;
+    let t_end = planned.time + p.delta + CONTACT_HORIZON;
     // The arcs: the start, then the state leaving each bounce before t_end.
     let mut arcs = [(t0, s0); MAX_SIM_ARCS];
     let mut n_arcs = 1;
-    if t_end > t0 {
-        let path = HybridPath::new(&p.ball, t0, &s0, t_end, &FlightOptions::planning())?;
-        for b in path.bounces().iter().filter(|b| b.t < t_end) {
-            arcs[n_arcs] = (b.t, b.after);
-            n_arcs += 1;
-        }
+    for b in bounces
+        .iter()
+        .filter(|b| b.t < t_end)
+        .take(MAX_SIM_ARCS - 1)
+    {
+        arcs[n_arcs] = (b.t, b.after);
+        n_arcs += 1;
     }
     let mut contact_pose = None;
     let mut stopped = None;
@@ -119,7 +150,7 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
         };
         let sol =
             rk45::integrate_with_events(&model, ta, sa.to_vector(), tb, &opts, &events, |hit| {
-                let Ok(pose) = motion.eval(hit.t) else {
+                let Ok(pose) = motion(hit.t) else {
                     return Control::Continue;
                 };
                 let c = Vector3::new(hit.y[0], hit.y[1], hit.y[2]);
@@ -183,9 +214,9 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
             after,
         }),
         landing: Some((t_land, p_land)),
-        impact_time_error: Some(plan.impact.time - hit.t),
-        impact_position_error: Some((plan.impact.ball_position - before.position).norm()),
-        landing_time_error: Some(plan.impact.time + req.flight_time - t_land),
+        impact_time_error: Some(planned.time - hit.t),
+        impact_position_error: Some((planned.ball_position - before.position).norm()),
+        landing_time_error: Some(planned.time + req.flight_time - t_land),
         landing_position_error: Some((p_land - req.target).norm()),
         cleared_net: net.is_some_and(|c| c > 0.0),
         landed_on_opponent_court: table::over_opponent_court(&p_land),
