@@ -9,6 +9,7 @@ use nalgebra::{Rotation3, Vector3};
 use rk45::Direction;
 
 use crate::impact::{ImpactSelection, UnreturnableReason};
+use crate::params::PlannerParameters;
 use crate::scenario::{BallSource, ContactModel, Method, Objective, PlanRequest};
 use crate::stroke::PaddleMotion;
 use crate::{Error, impact, layers};
@@ -343,18 +344,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     } = st;
     let impact_position = motion.impact_position;
 
-    // A ball below the floor cannot be struck (it left the table long ago and fell).
-    if impact_state.position.z < table::FLOOR_Z + p.ball.r {
-        return Err(Error::InvalidField {
-            field: "impact.time",
-            reason: format!(
-                "the ball's centre is at z = {:.3} m at the impact, below the floor ({} m: the \
-                 table top is 0.76 m high)",
-                impact_state.position.z,
-                table::FLOOR_Z
-            ),
-        });
-    }
+    check_above_floor(p, &impact_state)?;
 
     let impact = ImpactPlan {
         time: t_i,
@@ -366,34 +356,12 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     };
 
     // The plan checks itself: its predicted return, and no contact before the impact.
-    let (landing_time, landing_position, net_clearance) = predict_return(
-        &p.ball,
-        &BallState::new(impact.ball_position, v_after, paddle.spin_after),
-        t_i,
-        req.target.z,
-        &opts,
-    )?;
-    check_descending_arrival(req, &v_after, landing_time, &landing_position, t_i)?;
     let early_contact_clearance = if let (true, Some(path)) = (on_path, &path) {
         crate::contact::early_contact_clearance_on_path(p, path, &motion)?
     } else {
         crate::contact::early_contact_clearance(p, &ball_start, &motion)?
     };
-    if early_contact_clearance.clearance <= 0.0 {
-        return Err(Error::EarlyContact {
-            time: early_contact_clearance.time,
-            lead: t_i - early_contact_clearance.time,
-            penetration: -early_contact_clearance.clearance,
-        });
-    }
-    impact::check_limits(&motion, &req.limits)?;
-    let checks = PlanChecks {
-        landing_position,
-        landing_time,
-        net_clearance,
-        lands_on_opponent_court: table::over_opponent_court(&landing_position),
-        early_contact_clearance: early_contact_clearance.clearance,
-    };
+    let checks = check_plan(req, &impact, &motion, early_contact_clearance)?;
     let timing = StageTimes {
         forward: forward_us,
         backward: backward_us,
@@ -412,6 +380,70 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         checks,
         timing,
         ball_start,
+    })
+}
+
+/// A ball below the floor cannot be struck (it left the table long ago and fell).
+pub(crate) fn check_above_floor(
+    p: &PlannerParameters,
+    impact_state: &BallState,
+) -> Result<(), Error> {
+    if impact_state.position.z < table::FLOOR_Z + p.ball.r {
+        return Err(Error::InvalidField {
+            field: "impact.time",
+            reason: format!(
+                "the ball's centre is at z = {:.3} m at the impact, below the floor ({} m: the \
+                 table top is 0.76 m high)",
+                impact_state.position.z,
+                table::FLOOR_Z
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The plan's own checks, shared by plans and replans: its predicted return (landing,
+/// net clearance, court; the arrival must be the descent to the target), no early contact
+/// (`early`, the incoming ball's closest approach over the arc), and the paddle limits.
+pub(crate) fn check_plan(
+    req: &PlanRequest,
+    impact: &ImpactPlan,
+    motion: &PaddleMotion,
+    early: crate::contact::Clearance,
+) -> Result<PlanChecks, Error> {
+    let t_i = impact.time;
+    let (landing_time, landing_position, net_clearance) = predict_return(
+        &req.params.ball,
+        &BallState::new(
+            impact.ball_position,
+            impact.ball_velocity_after,
+            impact.ball_spin_after,
+        ),
+        t_i,
+        req.target.z,
+        &FlightOptions::planning(),
+    )?;
+    check_descending_arrival(
+        req,
+        &impact.ball_velocity_after,
+        landing_time,
+        &landing_position,
+        t_i,
+    )?;
+    if early.clearance <= 0.0 {
+        return Err(Error::EarlyContact {
+            time: early.time,
+            lead: t_i - early.time,
+            penetration: -early.clearance,
+        });
+    }
+    impact::check_limits(motion, &req.limits)?;
+    Ok(PlanChecks {
+        landing_position,
+        landing_time,
+        net_clearance,
+        lands_on_opponent_court: table::over_opponent_court(&landing_position),
+        early_contact_clearance: early.clearance,
     })
 }
 

@@ -49,14 +49,14 @@
 use std::time::Instant;
 
 use ball_dynamics::hybrid::HybridPath;
-use ball_dynamics::{BallState, FlightOptions, table};
+use ball_dynamics::{BallState, FlightOptions};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use se3_geodesic::{BoundaryState, ShootingGuess, Solver, SolverUsed};
 
 use crate::contact::{self, Clearance};
 use crate::impact::{self, ImpactSelection};
 use crate::params::PlannerParameters;
-use crate::planner::{ImpactPlan, PaddleAtImpact, Plan, PlanChecks, StageTimes, predict_return};
+use crate::planner::{ImpactPlan, PaddleAtImpact, Plan, StageTimes, check_above_floor, check_plan};
 use crate::scenario::{BallSource, ContactModel, Method, PaddleStart, PlanRequest};
 use crate::stroke::{PaddleMotion, PaddlePose};
 use crate::{Error, layers};
@@ -483,6 +483,8 @@ impl Replanner {
         };
         let backward_us = micros(t0);
 
+        check_above_floor(p, &impact_state)?;
+
         // Reset-map inverse, eqs. (9)-(10).
         let t0 = Instant::now();
         let paddle = reset_map::inverse(
@@ -542,23 +544,16 @@ impl Replanner {
             decay_rate: p.paddle_decay_rate,
         };
 
-        // The checks: the predicted return, no early contact from t_now, the limits.
-        let (landing_time, landing_position, net_clearance) = predict_return(
-            &p.ball,
-            &BallState::new(impact_state.position, v_after, paddle.spin_after),
-            t_i,
-            req.target.z,
-            &opts,
-        )?;
-        let early = clearance_scan(p, path, &motion)?;
-        if early.clearance <= 0.0 {
-            return Err(Error::EarlyContact {
-                time: early.time,
-                lead: t_i - early.time,
-                penetration: -early.clearance,
-            });
-        }
-        impact::check_limits(&motion, &req.limits)?;
+        // The plan's own checks, from t_now on.
+        let impact = ImpactPlan {
+            time: t_i,
+            ball_position: impact_state.position,
+            ball_velocity_before: impact_state.velocity,
+            ball_spin_before: impact_state.spin,
+            ball_velocity_after: v_after,
+            ball_spin_after: paddle.spin_after,
+        };
+        let checks = check_plan(req, &impact, &motion, clearance_scan(p, path, &motion)?)?;
 
         let stats = ReplanStats {
             backward: backward_warm,
@@ -568,27 +563,14 @@ impl Replanner {
             solver: motion.trajectory.solver(),
         };
         let plan = Plan {
-            impact: ImpactPlan {
-                time: t_i,
-                ball_position: impact_state.position,
-                ball_velocity_before: impact_state.velocity,
-                ball_spin_before: impact_state.spin,
-                ball_velocity_after: v_after,
-                ball_spin_after: paddle.spin_after,
-            },
+            impact,
             paddle: PaddleAtImpact {
                 position: impact_position,
                 orientation: paddle.orientation,
                 velocity: paddle.velocity,
             },
             motion,
-            checks: PlanChecks {
-                landing_position,
-                landing_time,
-                net_clearance,
-                lands_on_opponent_court: table::over_opponent_court(&landing_position),
-                early_contact_clearance: early.clearance,
-            },
+            checks,
             timing: StageTimes {
                 forward: forward_us,
                 backward: backward_us,
