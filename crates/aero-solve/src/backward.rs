@@ -111,6 +111,11 @@ pub struct BackwardOptions {
     /// A neighbouring solution's Jacobian differs by a relative ≈ |Δv⁺|/|v⁺|, so from a
     /// guess micrometres off one chord step lands. Default `None`.
     pub initial_jacobian: Option<Matrix3<f64>>,
+    /// Crossings to report along the answer's flight ([`BackwardSolution::crossings`]),
+    /// e.g. a net plane and the landing height, so that a caller need not fly the answer
+    /// again to check them. Watched on every residual flight (a comparison per step; the
+    /// crossings are located only where they happen). Default: none.
+    pub watch: crate::flight::Watch,
 }
 
 /// Most chord steps of a warm start with [`BackwardOptions::initial_jacobian`].
@@ -132,6 +137,7 @@ impl Default for BackwardOptions {
             method: Method::LevenbergMarquardt,
             initial_guess: None,
             initial_jacobian: None,
+            watch: crate::flight::Watch::default(),
         }
     }
 }
@@ -175,6 +181,14 @@ impl BackwardOptions {
                 quantity: "initial_jacobian",
                 value,
             });
+        }
+        for (quantity, level) in [
+            ("watch.plane_x", self.watch.plane_x),
+            ("watch.descent_z", self.watch.descent_z),
+        ] {
+            if let Some(value) = level.filter(|v| !v.is_finite()) {
+                return Err(Error::NonFiniteInput { quantity, value });
+            }
         }
         self.flight.integrator.validate()?;
         self.jacobian_integrator.validate()?;
@@ -241,6 +255,9 @@ pub struct BackwardSolution {
     pub stats: BackwardStats,
     /// Whether an initial guess was given and what became of it.
     pub warm_start: WarmStart,
+    /// The crossings of [`BackwardOptions::watch`] along the answer's (residual) flight,
+    /// times since the impact.
+    pub crossings: crate::flight::Crossings,
 }
 
 /// The post-impact state of Liu's planner (the seed paper's "A"): closed form only.
@@ -284,16 +301,18 @@ fn spin_after(
     Ok((spin, d))
 }
 
-/// The residual flight: the full model from `(p_B^i, v⁺, ω⁺(v⁺))` for `flight_time`.
+/// The residual flight: the full model from `(p_B^i, v⁺, ω⁺(v⁺))` for `flight_time`, and
+/// the crossings of `watch` along it.
 fn residual_flight(
     params: &Parameters,
     req: &BackwardRequest,
     v_plus: &Vector3<f64>,
     flight: &FlightOptions,
-) -> Result<(BallState, rk45::Stats), Error> {
+    watch: &crate::flight::Watch,
+) -> Result<(BallState, rk45::Stats, crate::flight::Crossings), Error> {
     let (spin, _) = spin_after(req, v_plus)?;
     let start = BallState::new(req.impact_position, *v_plus, spin);
-    crate::flight::propagate(params, &start, req.flight_time, flight)
+    crate::flight::propagate_watched(params, &start, req.flight_time, flight, watch)
 }
 
 /// The flight with the variational equations: the end state and `∂p(T)/∂v⁺`.
@@ -335,7 +354,7 @@ pub fn landing(
     params.validate()?;
     req.validate()?;
     check_finite("v_plus", v_plus)?;
-    let (state, _) = residual_flight(params, req, v_plus, flight)?;
+    let (state, _, _) = residual_flight(params, req, v_plus, flight, &Default::default())?;
     let (_, jacobian, _) = jacobian_flight(params, req, v_plus, &flight.integrator)?;
     Ok(Landing {
         spin_after: state.spin,
@@ -377,8 +396,10 @@ struct Tracker<'a> {
     req: &'a BackwardRequest,
     opts: &'a BackwardOptions,
     stats: BackwardStats,
-    /// The best residual-flight landing: `(v⁺, end state, miss norm)`.
+    /// The best residual-flight landing: `(v⁺, end state, miss norm)`, and its flight's
+    /// watched crossings.
     best: Option<(Vector3<f64>, BallState, f64)>,
+    best_crossings: crate::flight::Crossings,
     /// The Jacobian of the last Jacobian flight.
     jacobian: Matrix3<f64>,
     /// Speed of the fastest trial point rejected for `max_speed`, m/s.
@@ -395,6 +416,7 @@ impl<'a> Tracker<'a> {
             opts,
             stats: BackwardStats::default(),
             best: None,
+            best_crossings: crate::flight::Crossings::default(),
             jacobian: Matrix3::zeros(),
             too_fast: None,
             failure: None,
@@ -417,12 +439,19 @@ impl<'a> Tracker<'a> {
             return None;
         }
         self.stats.residual_flights += 1;
-        match residual_flight(self.params, self.req, v, &self.opts.flight) {
-            Ok((end, stats)) => {
+        match residual_flight(
+            self.params,
+            self.req,
+            v,
+            &self.opts.flight,
+            &self.opts.watch,
+        ) {
+            Ok((end, stats, crossings)) => {
                 self.stats.add(&stats);
                 let miss = (end.position - self.req.target).norm();
                 if self.best.as_ref().is_none_or(|b| miss < b.2) {
                     self.best = Some((*v, end, miss));
+                    self.best_crossings = crossings;
                 }
                 Some(end)
             }
@@ -481,6 +510,7 @@ impl<'a> Tracker<'a> {
                 iterations,
                 stats: self.stats,
                 warm_start: WarmStart::NotGiven,
+                crossings: self.best_crossings,
             }),
             best => {
                 let residual = best.map_or(f64::INFINITY, |b| b.2);

@@ -108,10 +108,7 @@ impl Breaks {
         if spin.z == 0.0 || (params.b_d == 0.0 && params.b_l == 0.0) {
             return Ok(breaks);
         }
-        let model = FullModel {
-            params: *params,
-            spin: *spin,
-        };
+        let model = FullModel::new(params, *spin);
         let mut st = Stepper::new(&model, t0, *y0, t_end, &KINK_SEARCH)?;
         // Crossings closer than this to the ends are not split (nothing to gain).
         let eps = 1e-12 * (t_end - t0).abs().max(1e-3);
@@ -378,9 +375,25 @@ pub(crate) fn integrate_split<S: OdeSystem<N>, const N: usize>(
     t_end: f64,
     opts: &Options,
 ) -> Result<(SVector<f64, N>, Stats), Error> {
+    integrate_split_observed(sys, params, spin, t0, y0, t_end, opts, |_| {})
+}
+
+/// [`integrate_split`], handing every accepted step (after the kink splitting: the steps
+/// the final state is made of) to `on_step`.
+#[allow(clippy::too_many_arguments)]
+fn integrate_split_observed<S: OdeSystem<N>, const N: usize>(
+    sys: &S,
+    params: &Parameters,
+    spin: &Vector3<f64>,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t_end: f64,
+    opts: &Options,
+    mut on_step: impl FnMut(&DenseSegment<N>),
+) -> Result<(SVector<f64, N>, Stats), Error> {
     let mut st = SplitStepper::new(sys, params, spin, t0, y0, t_end, opts)?;
     while !st.is_done() {
-        st.step()?;
+        on_step(&st.step()?);
     }
     let y = st.y();
     if let Some(&value) = y.iter().find(|v| !v.is_finite()) {
@@ -409,10 +422,7 @@ pub fn propagate(
             value: t,
         });
     }
-    let model = FullModel {
-        params: *params,
-        spin: state.spin,
-    };
+    let model = FullModel::new(params, state.spin);
     let (y, stats) = integrate_split(
         &model,
         params,
@@ -423,4 +433,115 @@ pub fn propagate(
         &opts.integrator,
     )?;
     Ok((BallState::from_vector(&y, state.spin), stats))
+}
+
+/// Crossings to watch for along a flight, in the caller's geometry (all optional).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Watch {
+    /// The first crossing of the vertical plane `x = plane_x` (m) with `x` increasing.
+    pub plane_x: Option<f64>,
+    /// The first crossing of the height `z = descent_z` (m) with `z` decreasing.
+    pub descent_z: Option<f64>,
+}
+
+/// A crossing seen along a flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// Time since the flight's start, s (to `rk45::EVENT_TIME_TOLERANCE`).
+    pub t: f64,
+    /// The ball's state there.
+    pub state: BallState,
+}
+
+/// The crossings of a [`Watch`] that a flight made (`None`: not seen, or not watched).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Crossings {
+    /// The first rising crossing of `Watch::plane_x`.
+    pub plane: Option<Crossing>,
+    /// The first descending crossing of `Watch::descent_z`.
+    pub descent: Option<Crossing>,
+}
+
+impl Crossings {
+    /// Records the watched crossings in one accepted step, located on its dense output
+    /// (the accurate, kink-split trajectory), if not seen before.
+    fn observe(&mut self, watch: &Watch, seg: &DenseSegment<6>, spin: &Vector3<f64>) {
+        let (y0, y1) = (seg.y0(), seg.y1());
+        let find = |slot: &mut Option<Crossing>, k: usize, level: f64, rising: bool| {
+            let (g0, g1) = (y0[k] - level, y1[k] - level);
+            let crossed = if rising {
+                g0 < 0.0 && g1 >= 0.0
+            } else {
+                g0 > 0.0 && g1 <= 0.0
+            };
+            if slot.is_none() && crossed {
+                let t = seg.locate_crossing(
+                    (seg.t0, g0),
+                    (seg.t1(), g1),
+                    rk45::EVENT_TIME_TOLERANCE,
+                    |_, y| y[k] - level,
+                );
+                *slot = Some(Crossing {
+                    t,
+                    state: BallState::from_vector(&seg.eval(t), *spin),
+                });
+            }
+        };
+        if let Some(x) = watch.plane_x {
+            find(&mut self.plane, 0, x, true);
+        }
+        if let Some(z) = watch.descent_z {
+            find(&mut self.descent, 2, z, false);
+        }
+    }
+}
+
+/// [`propagate`] forward (`t ≥ 0`), also reporting the crossings of `watch` along the
+/// flight, found on the same kink-split steps that make its final state.
+///
+/// # Errors
+/// As [`propagate`]; [`Error::InvalidInput`] if `t < 0` or a watched level is not finite.
+pub fn propagate_watched(
+    params: &Parameters,
+    state: &BallState,
+    t: f64,
+    opts: &FlightOptions,
+    watch: &Watch,
+) -> Result<(BallState, Stats, Crossings), Error> {
+    params.validate()?;
+    state.validate()?;
+    if !t.is_finite() {
+        return Err(Error::NonFiniteInput {
+            quantity: "flight time",
+            value: t,
+        });
+    }
+    if t < 0.0 {
+        return Err(Error::InvalidInput {
+            name: "flight time",
+            value: t,
+            reason: "a watched flight runs forward (t ≥ 0 s)",
+        });
+    }
+    for value in [watch.plane_x, watch.descent_z].into_iter().flatten() {
+        if !value.is_finite() {
+            return Err(Error::NonFiniteInput {
+                quantity: "watched crossing level",
+                value,
+            });
+        }
+    }
+    let model = FullModel::new(params, state.spin);
+    let mut crossings = Crossings::default();
+    let (y, stats) = integrate_split_observed(
+        &model,
+        params,
+        &state.spin,
+        0.0,
+        state.to_vector(),
+        t,
+        &opts.integrator,
+        |seg| crossings.observe(watch, seg, &state.spin),
+    )?;
+    Ok((BallState::from_vector(&y, state.spin), stats, crossings))
 }

@@ -55,10 +55,7 @@ pub fn propagate(
     opts: &FlightOptions,
 ) -> Result<(BallState, Stats), Error> {
     check_inputs(params, state, t)?;
-    let model = FullModel {
-        params: *params,
-        spin: state.spin,
-    };
+    let model = FullModel::new(params, state.spin);
     let sol = rk45::integrate(&model, 0.0, state.to_vector(), t, &opts.integrator)?;
     let out = BallState::from_vector(&sol.y, state.spin);
     out.validate()?;
@@ -128,10 +125,7 @@ pub fn fly(
     if stops.plane_x.is_some() && !x_plane.is_finite() {
         return Err(Error::NonFinite { what: "plane x" });
     }
-    let model = FullModel {
-        params: *params,
-        spin: state.spin,
-    };
+    let model = FullModel::new(params, state.spin);
     // Disabled events evaluate to a constant (no sign change).
     let events = Events {
         g: |_t: f64, y: &nalgebra::SVector<f64, 6>| {

@@ -641,10 +641,7 @@ impl HybridPath {
     ) -> Result<Next, Error> {
         let after_bounce = self.n_bounces > 0 && self.bounces[self.n_bounces - 1].t == t;
         let k = self.push_arc(t, state)?;
-        let model = FullModel {
-            params: *params,
-            spin: state.spin,
-        };
+        let model = FullModel::new(params, state.spin);
         let mut io = opts.integrator;
         if h_init.is_some() {
             io.h_init = h_init;

@@ -58,6 +58,12 @@ impl BallState {
 /// which equals eq. (3) wherever it is defined and needs no division by `d`.
 pub fn spin_factor(v: &Vector3<f64>, w: &Vector3<f64>) -> f64 {
     let d = v.x * w.y - v.y * w.x;
+    if w.z == 0.0 && d.is_finite() {
+        // No sidespin: n = 0, so f = |d| / |d| = 1, and the limit is 1 where d = 0 too
+        // (what both paths below return, exactly). A finite d means that v_x, v_y, ω_x
+        // and ω_y are finite (an infinite or NaN factor makes its product ±∞ or NaN).
+        return 1.0;
+    }
     // n as a sum of squares of products, so that no subnormal intermediate is scaled up.
     let (a, b) = (v.x * w.z, v.y * w.z);
     let n = a * a + b * b;
@@ -115,18 +121,60 @@ pub fn acceleration(params: &Parameters, v: &Vector3<f64>, w: &Vector3<f64>) -> 
 }
 
 /// The full model (1a)-(1b) as an [`rk45::OdeSystem`] on `[p; v]`, for a fixed spin.
+///
+/// It keeps the drag and lift factors of eqs. (2a)-(2b) as `k = c₀ + c₁ f`, computed once
+/// from the parameters (the same products, in another order: they agree with
+/// [`Parameters::k_d`] and [`Parameters::k_l`] to a few ulp).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FullModel {
-    /// Model parameters.
-    pub params: Parameters,
-    /// The ball's spin, rad/s (constant in flight).
-    pub spin: Vector3<f64>,
+    params: Parameters,
+    spin: Vector3<f64>,
+    /// `k_d(f) = kd[0] + kd[1] f`, 1/m (eq. 2a).
+    kd: [f64; 2],
+    /// `k_l(f) = kl[0] + kl[1] f`, dimensionless (eq. 2b).
+    kl: [f64; 2],
+}
+
+impl FullModel {
+    /// The model for `params` and the ball's (constant) spin, rad/s.
+    pub fn new(params: &Parameters, spin: Vector3<f64>) -> Self {
+        // eq. (2a): k_d = ρ π r² (a_d + b_d f) / (2 m); eq. (2b): k_l = 4 ρ π r³ (a_l + b_l f) / m.
+        let big_kd = params.rho * core::f64::consts::PI * params.r * params.r / (2.0 * params.m);
+        let big_kl = params.rho * 4.0 * core::f64::consts::PI * params.r.powi(3) / params.m;
+        Self {
+            params: *params,
+            spin,
+            kd: [big_kd * params.a_d, big_kd * params.b_d],
+            kl: [big_kl * params.a_l, big_kl * params.b_l],
+        }
+    }
+
+    /// The model parameters.
+    pub fn params(&self) -> &Parameters {
+        &self.params
+    }
+
+    /// The ball's spin, rad/s.
+    pub fn spin(&self) -> Vector3<f64> {
+        self.spin
+    }
+
+    /// The acceleration (1b), m/s², as [`acceleration`] computes it.
+    #[inline]
+    pub fn acceleration(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let w = &self.spin;
+        let f = spin_factor(v, w); // eq. (3)
+        let k_d = self.kd[0] + self.kd[1] * f; // eq. (2a)
+        let k_l = self.kl[0] + self.kl[1] * f; // eq. (2b)
+        Vector3::new(0.0, 0.0, -self.params.g) - v * (k_d * v.norm()) + w.cross(v) * k_l
+    }
 }
 
 impl rk45::OdeSystem<6> for FullModel {
+    #[inline]
     fn rhs(&self, _t: f64, y: &SVector<f64, 6>) -> SVector<f64, 6> {
         let v = Vector3::new(y[3], y[4], y[5]);
-        let a = acceleration(&self.params, &v, &self.spin);
+        let a = self.acceleration(&v);
         SVector::<f64, 6>::from([v.x, v.y, v.z, a.x, a.y, a.z]) // eqs. (1a)-(1b)
     }
 }

@@ -143,31 +143,35 @@ fn main() {
         "warm replan without the sensitivity: {:?}",
         case.warm(&refined, &no_sensitivity).stats
     );
-    let mut rows: Vec<[f64; 6]> = (0..2000)
-        .map(|_| {
-            let t = case.warm(&refined, &warm).plan.timing;
-            let stages = t.forward + t.backward + t.reset_inverse + t.trajectory;
-            [
-                t.forward,
-                t.backward,
-                t.reset_inverse,
-                t.trajectory,
-                t.total - stages,
-                t.total,
-            ]
-        })
-        .collect();
-    let mut median = |k: usize| {
-        rows.sort_by(|a, b| a[k].total_cmp(&b[k]));
-        rows[rows.len() / 2][k]
-    };
-    let m: Vec<f64> = (0..6).map(&mut median).collect();
-    println!(
-        "warm replan at t_now = 0.25 s, median stage times (µs): forward {:.1}, backward {:.1}, \
-         reset inverse {:.2}, trajectory {:.1}, checks {:.1}, total {:.1}",
-        m[0], m[1], m[2], m[3], m[4], m[5]
-    );
     drop(case);
+    for t_now in [0.05, 0.25, 0.45] {
+        let mut case = Case::new(t_now);
+        let (refined, warm) = (case.refined, case.warm);
+        let mut rows: Vec<[f64; 6]> = (0..2000)
+            .map(|_| {
+                let t = case.warm(&refined, &warm).plan.timing;
+                let stages = t.forward + t.backward + t.reset_inverse + t.trajectory;
+                [
+                    t.forward,
+                    t.backward,
+                    t.reset_inverse,
+                    t.trajectory,
+                    t.total - stages,
+                    t.total,
+                ]
+            })
+            .collect();
+        let mut median = |k: usize| {
+            rows.sort_by(|a, b| a[k].total_cmp(&b[k]));
+            rows[rows.len() / 2][k]
+        };
+        let m: Vec<f64> = (0..6).map(&mut median).collect();
+        println!(
+            "warm replan at t_now = {t_now} s, median stage times (µs): forward {:.1}, backward \
+             {:.1}, reset inverse {:.2}, trajectory {:.1}, checks {:.1}, total {:.1}",
+            m[0], m[1], m[2], m[3], m[4], m[5]
+        );
+    }
     divan::main();
 }
 

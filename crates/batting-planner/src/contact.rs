@@ -32,10 +32,7 @@ impl BallPath {
         opts: &FlightOptions,
     ) -> Result<Self, Error> {
         state.validate()?;
-        let model = FullModel {
-            params: *params,
-            spin: state.spin,
-        };
+        let model = FullModel::new(params, state.spin);
         let y0 = state.to_vector();
         let mut st = Stepper::new(&model, t0, y0, t1, &opts.integrator)?;
         let empty = DenseSegment::<6>::constant(t0, y0);

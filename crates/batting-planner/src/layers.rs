@@ -52,8 +52,33 @@ fn request(
     }
 }
 
+/// The return as the backward solution's own (last residual) flight saw it: where the
+/// ball is after the flight time, and the crossings of the net plane and of the target's
+/// height along the way, so that the plan's return check need not fly it again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FlownReturn {
+    /// The flight time T, s.
+    pub(crate) flight_time: f64,
+    /// The ball after T.
+    pub(crate) end: BallState,
+    /// Its crossings (times since the impact) of `return_watch`.
+    pub(crate) crossings: aero_solve::flight::Crossings,
+}
+
+/// What the return check needs from the backward solution's flight: the first rising
+/// crossing of the net plane (watched only from our side, as `planner::predict_return`
+/// does) and the first descent through the target's height.
+pub(crate) fn return_watch(impact: &BallState, target: &Vector3<f64>) -> aero_solve::flight::Watch {
+    aero_solve::flight::Watch {
+        plane_x: (impact.position.x < ball_dynamics::table::NET_X)
+            .then_some(ball_dynamics::table::NET_X),
+        descent_z: Some(target.z),
+    }
+}
+
 /// Eq. (8) in the full model: v⁺ and ω⁺, stopped at the landing error
-/// `landing_tolerance` (m; the default of `aero-solve` is 1e-9).
+/// `landing_tolerance` (m; the default of `aero-solve` is 1e-9), and the return as its
+/// flight saw it.
 pub(crate) fn backward_full_to(
     p: &PlannerParameters,
     impact: &BallState,
@@ -61,16 +86,22 @@ pub(crate) fn backward_full_to(
     flight_time: f64,
     spin_yz: (f64, f64),
     landing_tolerance: f64,
-) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
+) -> Result<(Vector3<f64>, Vector3<f64>, FlownReturn), Error> {
     let sol = aero_solve::backward(
         &p.ball,
         &request(impact, target, flight_time, spin_yz),
         &aero_solve::BackwardOptions {
             landing_tolerance,
+            watch: return_watch(impact, target),
             ..aero_solve::BackwardOptions::default()
         },
     )?;
-    Ok((sol.velocity_after, sol.spin_after))
+    let flown = FlownReturn {
+        flight_time,
+        end: sol.landing,
+        crossings: sol.crossings,
+    };
+    Ok((sol.velocity_after, sol.spin_after, flown))
 }
 
 /// Liu et al. (2012): v⁺ from the closed form of model (6).

@@ -107,6 +107,8 @@ pub(crate) struct Stroke {
     pub(crate) motion: PaddleMotion,
     /// Stage times (backward, reset inverse, trajectory), µs.
     pub(crate) times: [f64; 3],
+    /// The return as the full backward solution flew it (`None` for Liu's closed form).
+    pub(crate) flown: Option<layers::FlownReturn>,
 }
 
 /// The landing tolerance of the backward solutions inside the workspace search, m.
@@ -134,22 +136,28 @@ pub(crate) fn stroke(
     let p = &req.params;
     // Backward solution, eq. (8): the post-impact velocity (and the spin it implies).
     let t0 = Instant::now();
-    let (v_after, _spin_after) = match req.method {
-        Method::Full => layers::backward_full_to(
-            p,
-            impact_state,
-            &req.target,
-            req.flight_time,
-            req.spin_after_yz,
-            landing_tolerance,
-        )?,
-        Method::Liu => layers::backward_liu(
-            p,
-            impact_state,
-            &req.target,
-            req.flight_time,
-            req.spin_after_yz,
-        )?,
+    let (v_after, flown) = match req.method {
+        Method::Full => {
+            let (v, _, flown) = layers::backward_full_to(
+                p,
+                impact_state,
+                &req.target,
+                req.flight_time,
+                req.spin_after_yz,
+                landing_tolerance,
+            )?;
+            (v, Some(flown))
+        }
+        Method::Liu => {
+            let (v, _) = layers::backward_liu(
+                p,
+                impact_state,
+                &req.target,
+                req.flight_time,
+                req.spin_after_yz,
+            )?;
+            (v, None)
+        }
     };
     let backward_us = micros(t0);
 
@@ -204,6 +212,7 @@ pub(crate) fn stroke(
             decay_rate: p.paddle_decay_rate,
         },
         times: [backward_us, reset_us, trajectory_us],
+        flown,
     })
 }
 
@@ -341,6 +350,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         paddle,
         motion,
         times: [backward_us, reset_us, trajectory_us],
+        flown,
     } = st;
     let impact_position = motion.impact_position;
 
@@ -361,7 +371,13 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     } else {
         crate::contact::early_contact_clearance(p, &ball_start, &motion)?
     };
-    let checks = check_plan(req, &impact, &motion, early_contact_clearance)?;
+    let checks = check_plan(
+        req,
+        &impact,
+        &motion,
+        early_contact_clearance,
+        flown.as_ref(),
+    )?;
     let timing = StageTimes {
         forward: forward_us,
         backward: backward_us,
@@ -405,24 +421,32 @@ pub(crate) fn check_above_floor(
 /// The plan's own checks, shared by plans and replans: its predicted return (landing,
 /// net clearance, court; the arrival must be the descent to the target), no early contact
 /// (`early`, the incoming ball's closest approach over the arc), and the paddle limits.
+///
+/// `flown`: the return as the full backward solution's flight saw it, which gives the
+/// predicted return without another flight where it settles it ([`return_from_flight`]).
 pub(crate) fn check_plan(
     req: &PlanRequest,
     impact: &ImpactPlan,
     motion: &PaddleMotion,
     early: crate::contact::Clearance,
+    flown: Option<&layers::FlownReturn>,
 ) -> Result<PlanChecks, Error> {
     let t_i = impact.time;
-    let (landing_time, landing_position, net_clearance) = predict_return(
-        &req.params.ball,
-        &BallState::new(
-            impact.ball_position,
-            impact.ball_velocity_after,
-            impact.ball_spin_after,
-        ),
-        t_i,
-        req.target.z,
-        &FlightOptions::planning(),
-    )?;
+    let known = flown.and_then(|f| return_from_flight(&req.params.ball, f, t_i, req.target.z));
+    let (landing_time, landing_position, net_clearance) = match known {
+        Some(known) => known,
+        None => predict_return(
+            &req.params.ball,
+            &BallState::new(
+                impact.ball_position,
+                impact.ball_velocity_after,
+                impact.ball_spin_after,
+            ),
+            t_i,
+            req.target.z,
+            &FlightOptions::planning(),
+        )?,
+    };
     check_descending_arrival(
         req,
         &impact.ball_velocity_after,
@@ -448,9 +472,10 @@ pub(crate) fn check_plan(
 }
 
 /// How far the predicted landing may lie from the target for a full-model plan, m: the
-/// backward solution stops at 1e-9 m, and the check's flight (no kink splitting) differs
-/// from the solver's by a few nanometres; a landing further off means the return reached
-/// the target's height rising and came down elsewhere.
+/// backward solution stops at 1e-9 m, and the landing is the crossing its own flight saw
+/// (or, when flown again by [`predict_return`], without kink splitting, a few nanometres
+/// off); a landing further off means the return reached the target's height rising and
+/// came down elsewhere.
 pub const RETURN_CHECK_TOLERANCE: f64 = 1e-6;
 
 /// The wanted arrival must be the return's descent to the target's height, not a pass on
@@ -480,6 +505,51 @@ fn check_descending_arrival(
         });
     }
     Ok(())
+}
+
+/// How far above the landing height the backward flight may end and still give the
+/// landing by a first-order step, m: the backward solution ends within 1e-9 m of the
+/// target, so its end is this close whenever it has not yet come down through it.
+const LANDING_EXTRAPOLATION_HEIGHT: f64 = 1e-8;
+/// The longest such step, s: the step's error is ≤ max‖a‖ δ² / 2 ≈ 3e-11 m for the
+/// ball's ≤ 60 m/s² (gravity, drag and lift at ≤ 25 m/s) at δ = 1e-6 s.
+const LANDING_EXTRAPOLATION_TIME: f64 = 1e-6;
+
+/// [`predict_return`]'s answer from the backward solution's own flight (`flown`, which
+/// left the impact at `t_i` and watched the net plane and the descent through `z_land`),
+/// where that flight settles it: the ball came down through `z_land` during the flight
+/// (the landing is that crossing, as `predict_return` finds it), or it ends descending
+/// within [`LANDING_EXTRAPOLATION_HEIGHT`] above it (the landing is one first-order step
+/// on). Otherwise (`None`: it ends rising, or higher) the return is flown by
+/// `predict_return`. The net clearance is the net-plane crossing's, if it came before the
+/// landing (a crossing within the extrapolation step is not seen: ≤ 25 µm of travel).
+fn return_from_flight(
+    params: &ball_dynamics::Parameters,
+    flown: &layers::FlownReturn,
+    t_i: f64,
+    z_land: f64,
+) -> Option<(f64, Vector3<f64>, Option<f64>)> {
+    let (t, position) = match flown.crossings.descent {
+        Some(c) => (c.t, c.state.position),
+        None => {
+            let (p, v) = (&flown.end.position, &flown.end.velocity);
+            let height = p.z - z_land;
+            if !(v.z < 0.0 && (0.0..=LANDING_EXTRAPOLATION_HEIGHT).contains(&height)) {
+                return None;
+            }
+            let dt = height / -v.z;
+            if dt > LANDING_EXTRAPOLATION_TIME {
+                return None;
+            }
+            (flown.flight_time + dt, p + v * dt)
+        }
+    };
+    let net = flown
+        .crossings
+        .plane
+        .filter(|c| c.t <= t)
+        .map(|c| c.state.position.z - params.r - table::NET_HEIGHT);
+    Some((t_i + t, position, net))
 }
 
 /// Flies a returned ball from `(t, state)` until its centre comes down to `z_land`:

@@ -419,68 +419,75 @@ impl Replanner {
 
         // Backward solution, eq. (8), warm-started from the previous v⁺.
         let t0 = Instant::now();
-        let (v_after, backward_warm, backward_iterations, backward_flights) = match req.method {
-            Method::Full => {
-                let initial_guess = match (warm.velocity_after, warm.landing) {
-                    (Some(v), Some(l)) if l.flight_time == req.flight_time => {
-                        let shift =
-                            (req.target - l.target) - (impact_state.position - l.impact_position);
-                        Some(l.jacobian.lu().solve(&shift).map_or(v, |dv| v + dv))
-                    }
-                    (v, _) => v,
-                };
-                let sol = aero_solve::backward(
-                    &p.ball,
-                    &aero_solve::BackwardRequest {
-                        impact_position: impact_state.position,
-                        velocity_before: impact_state.velocity,
-                        spin_before: impact_state.spin,
-                        target: req.target,
-                        flight_time: req.flight_time,
-                        spin_after_y: req.spin_after_yz.0,
-                        spin_after_z: req.spin_after_yz.1,
-                    },
-                    &aero_solve::BackwardOptions {
-                        initial_guess,
-                        initial_jacobian: warm.landing.map(|l| l.jacobian),
-                        ..aero_solve::BackwardOptions::default()
-                    },
-                )?;
-                // A warm solve that needed no Jacobian returns the given one, or zero.
-                let jacobian = if sol.jacobian != Matrix3::zeros() {
-                    Some(sol.jacobian)
-                } else {
-                    warm.landing.map(|l| l.jacobian)
-                };
-                self.landing = jacobian.map(|jacobian| {
-                    (
-                        sol.velocity_after,
-                        LandingSensitivity {
-                            jacobian,
+        let (v_after, backward_warm, backward_iterations, backward_flights, flown) =
+            match req.method {
+                Method::Full => {
+                    let initial_guess = match (warm.velocity_after, warm.landing) {
+                        (Some(v), Some(l)) if l.flight_time == req.flight_time => {
+                            let shift = (req.target - l.target)
+                                - (impact_state.position - l.impact_position);
+                            Some(l.jacobian.lu().solve(&shift).map_or(v, |dv| v + dv))
+                        }
+                        (v, _) => v,
+                    };
+                    let sol = aero_solve::backward(
+                        &p.ball,
+                        &aero_solve::BackwardRequest {
                             impact_position: impact_state.position,
+                            velocity_before: impact_state.velocity,
+                            spin_before: impact_state.spin,
                             target: req.target,
                             flight_time: req.flight_time,
+                            spin_after_y: req.spin_after_yz.0,
+                            spin_after_z: req.spin_after_yz.1,
                         },
+                        &aero_solve::BackwardOptions {
+                            initial_guess,
+                            initial_jacobian: warm.landing.map(|l| l.jacobian),
+                            watch: layers::return_watch(&impact_state, &req.target),
+                            ..aero_solve::BackwardOptions::default()
+                        },
+                    )?;
+                    // A warm solve that needed no Jacobian returns the given one, or zero.
+                    let jacobian = if sol.jacobian != Matrix3::zeros() {
+                        Some(sol.jacobian)
+                    } else {
+                        warm.landing.map(|l| l.jacobian)
+                    };
+                    self.landing = jacobian.map(|jacobian| {
+                        (
+                            sol.velocity_after,
+                            LandingSensitivity {
+                                jacobian,
+                                impact_position: impact_state.position,
+                                target: req.target,
+                                flight_time: req.flight_time,
+                            },
+                        )
+                    });
+                    (
+                        sol.velocity_after,
+                        sol.warm_start,
+                        sol.iterations,
+                        sol.stats.residual_flights + sol.stats.jacobian_flights,
+                        Some(layers::FlownReturn {
+                            flight_time: req.flight_time,
+                            end: sol.landing,
+                            crossings: sol.crossings,
+                        }),
                     )
-                });
-                (
-                    sol.velocity_after,
-                    sol.warm_start,
-                    sol.iterations,
-                    sol.stats.residual_flights + sol.stats.jacobian_flights,
-                )
-            }
-            Method::Liu => {
-                let (v, _) = layers::backward_liu(
-                    p,
-                    &impact_state,
-                    &req.target,
-                    req.flight_time,
-                    req.spin_after_yz,
-                )?;
-                (v, aero_solve::WarmStart::NotGiven, 0, 0)
-            }
-        };
+                }
+                Method::Liu => {
+                    let (v, _) = layers::backward_liu(
+                        p,
+                        &impact_state,
+                        &req.target,
+                        req.flight_time,
+                        req.spin_after_yz,
+                    )?;
+                    (v, aero_solve::WarmStart::NotGiven, 0, 0, None)
+                }
+            };
         let backward_us = micros(t0);
 
         check_above_floor(p, &impact_state)?;
@@ -553,7 +560,13 @@ impl Replanner {
             ball_velocity_after: v_after,
             ball_spin_after: paddle.spin_after,
         };
-        let checks = check_plan(req, &impact, &motion, clearance_scan(p, path, &motion)?)?;
+        let checks = check_plan(
+            req,
+            &impact,
+            &motion,
+            clearance_scan(p, path, &motion)?,
+            flown.as_ref(),
+        )?;
 
         let stats = ReplanStats {
             backward: backward_warm,

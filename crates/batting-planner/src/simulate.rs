@@ -144,10 +144,7 @@ pub fn simulate_motion(
         if tb <= ta {
             continue;
         }
-        let model = FullModel {
-            params: p.ball,
-            spin: sa.spin,
-        };
+        let model = FullModel::new(&p.ball, sa.spin);
         let sol =
             rk45::integrate_with_events(&model, ta, sa.to_vector(), tb, &opts, &events, |hit| {
                 let Ok(pose) = motion(hit.t) else {

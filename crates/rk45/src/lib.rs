@@ -299,7 +299,8 @@ pub struct Stepper<'a, S, const N: usize> {
     t_end: f64,
     dir: f64,
     h: f64,
-    fac_old: f64,
+    /// `ln(max(err_old, 1e-4))` of the last accepted step (the PI controller's memory).
+    ln_fac_old: f64,
     last_rejected: bool,
     stats: Stats,
     last: Option<DenseSegment<N>>,
@@ -338,7 +339,7 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
             t_end,
             dir,
             h: 0.0,
-            fac_old: 1e-4,
+            ln_fac_old: FAC_OLD_MIN.ln(),
             last_rejected: false,
             stats: Stats {
                 function_evaluations: 1,
@@ -487,16 +488,19 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
                 continue;
             }
 
-            // PI controller (DOPRI5): expo1 = 1/5 - 0.75 beta.
-            let fac11 = err.powf(EXPO1);
+            // PI controller (DOPRI5): expo1 = 1/5 - 0.75 beta. DOPRI5's
+            // `err^expo1 / err_old^beta` as one exponential of logarithms (one `ln` and one
+            // `exp` per step instead of two `powf`); err = 0 gives ln = −∞ and fac = 0, as
+            // `powf` does.
+            let ln_err = err.ln();
             if err <= 1.0 {
-                let mut fac = fac11 / self.fac_old.powf(BETA);
+                let mut fac = (EXPO1 * ln_err - BETA * self.ln_fac_old).exp();
                 fac = (fac / SAFE).clamp(FACC2, FACC1);
                 let mut h_new = h / fac;
                 if self.last_rejected {
                     h_new = h_new.min(h);
                 }
-                self.fac_old = err.max(1e-4);
+                self.ln_fac_old = ln_err.max(FAC_OLD_MIN.ln());
                 self.last_rejected = false;
                 self.stats.accepted_steps += 1;
 
@@ -528,7 +532,7 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
             }
             self.stats.rejected_steps += 1;
             self.last_rejected = true;
-            self.h = h / (fac11 / SAFE).min(FACC1);
+            self.h = h / ((EXPO1 * ln_err).exp() / SAFE).min(FACC1);
         }
     }
 }

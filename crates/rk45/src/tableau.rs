@@ -55,3 +55,5 @@ pub(crate) const FACC1: f64 = 5.0;
 pub(crate) const FACC2: f64 = 0.1;
 pub(crate) const BETA: f64 = 0.04;
 pub(crate) const EXPO1: f64 = 0.2 - BETA * 0.75;
+// The smallest remembered error of the PI controller (DOPRI5's `facold = max(err, 1e-4)`).
+pub(crate) const FAC_OLD_MIN: f64 = 1e-4;
