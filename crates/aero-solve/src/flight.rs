@@ -117,7 +117,7 @@ impl Breaks {
             let g0 = kink_function(&seg.y0(), spin);
             let g1 = kink_function(&seg.y1(), spin);
             if g0 * g1 < 0.0 {
-                let t = locate(&seg, spin, g0, g1);
+                let t = locate(seg, spin, g0, g1);
                 if (t - t0).abs() > eps && (t_end - t).abs() > eps {
                     breaks.times[breaks.len] = t;
                     breaks.len += 1;
@@ -239,7 +239,7 @@ impl<'a, S: OdeSystem<N>, const N: usize> SplitStepper<'a, S, N> {
     }
 
     /// The next accepted step.
-    pub(crate) fn step(&mut self) -> Result<DenseSegment<N>, Error> {
+    pub(crate) fn step(&mut self) -> Result<&DenseSegment<N>, Error> {
         loop {
             if self.stepper.is_done() {
                 let (t, y) = (self.stepper.t(), *self.stepper.y());
@@ -273,30 +273,34 @@ impl<'a, S: OdeSystem<N>, const N: usize> SplitStepper<'a, S, N> {
                     continue;
                 }
                 // The end: the stepper hands back its last step.
-                return Ok(self.stepper.step()?);
+                self.stepper.step()?;
+                return Ok(self.stepper.segment());
             }
-            let seg = self.stepper.step()?;
+            let (seg_t0, seg_y0, seg_t1, seg_y1) = {
+                let seg = self.stepper.step()?;
+                (seg.t0, seg.y0(), seg.t1(), seg.y1())
+            };
             let at_kink = core::mem::replace(&mut self.at_kink, false);
             if self.redo || at_kink || !self.detect || self.kinks >= MAX_KINKS {
-                return Ok(seg);
+                return Ok(self.stepper.segment());
             }
-            let g0 = kink_function(&seg.y0(), &self.spin);
-            let g1 = kink_function(&seg.y1(), &self.spin);
+            let g0 = kink_function(&seg_y0, &self.spin);
+            let g1 = kink_function(&seg_y1, &self.spin);
             let crossed = g0 * g1 < 0.0;
             if !crossed {
-                return Ok(seg);
+                return Ok(self.stepper.segment());
             }
             // A crossing inside this step: refine it from the step's start, redo the step
             // up to it.
             let t_kink = self
-                .refine(seg.t0, seg.y0(), Some((seg.t1(), g1)))?
-                .unwrap_or(seg.t0);
-            if t_kink == seg.t0 {
+                .refine(seg_t0, seg_y0, Some((seg_t1, g1)))?
+                .unwrap_or(seg_t0);
+            if t_kink == seg_t0 {
                 self.at_kink = true;
                 self.kinks += 1;
-                self.restart(seg.t0, seg.y0(), self.piece_end)?;
+                self.restart(seg_t0, seg_y0, self.piece_end)?;
             } else {
-                self.restart(seg.t0, seg.y0(), t_kink)?;
+                self.restart(seg_t0, seg_y0, t_kink)?;
                 self.redo = true;
             }
         }
@@ -393,7 +397,7 @@ fn integrate_split_observed<S: OdeSystem<N>, const N: usize>(
 ) -> Result<(SVector<f64, N>, Stats), Error> {
     let mut st = SplitStepper::new(sys, params, spin, t0, y0, t_end, opts)?;
     while !st.is_done() {
-        on_step(&st.step()?);
+        on_step(st.step()?);
     }
     let y = st.y();
     if let Some(&value) = y.iter().find(|v| !v.is_finite()) {

@@ -319,7 +319,7 @@ fn normal_equations(
         // are visited from the latest to the earliest.
         let mut i = last;
         while i > 0 {
-            let seg = stepper.step()?;
+            let seg = *stepper.step()?;
             // Once the flight has reached track[0].time, every measurement left lies in
             // its last step. The time test alone would not do: the step's end t0 + h can
             // round an ulp past t_end (t_end = −1e-6 s from 0.02 s does), and a finished

@@ -671,7 +671,7 @@ impl HybridPath {
         let mut g_prev = g(&self.arcs[k].start.to_vector());
         let mut first_step = true;
         while !stepper.is_done() {
-            let seg = stepper.step()?;
+            let seg = *stepper.step()?;
             if self.n_segments == PATH_CAPACITY {
                 return Err(Error::PathCapacity {
                     what: "dense segments",

@@ -49,7 +49,7 @@ impl BallPath {
                     capacity: BALL_PATH_CAPACITY,
                 });
             }
-            path.segs[path.len] = seg;
+            path.segs[path.len] = *seg;
             path.len += 1;
         }
         if path.len == 0 {

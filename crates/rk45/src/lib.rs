@@ -303,7 +303,10 @@ pub struct Stepper<'a, S, const N: usize> {
     ln_fac_old: f64,
     last_rejected: bool,
     stats: Stats,
-    last: Option<DenseSegment<N>>,
+    /// The last accepted step's dense output (a constant segment at the start before the
+    /// first step), returned by reference so that no step copies it.
+    last: DenseSegment<N>,
+    has_last: bool,
 }
 
 impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
@@ -345,7 +348,8 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
                 function_evaluations: 1,
                 ..Stats::default()
             },
-            last: None,
+            last: DenseSegment::constant(t0, y0),
+            has_last: false,
         };
         let span = (t_end - t0).abs();
         let h0 = match opts.h_init {
@@ -373,7 +377,13 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
 
     /// The dense output of the last accepted step, if any.
     pub fn last_segment(&self) -> Option<&DenseSegment<N>> {
-        self.last.as_ref()
+        self.has_last.then_some(&self.last)
+    }
+
+    /// The dense output of the last accepted step; before the first step, the constant
+    /// segment at the start (`h = 0`).
+    pub fn segment(&self) -> &DenseSegment<N> {
+        &self.last
     }
 
     /// Whether `t_end` has been reached.
@@ -424,10 +434,15 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
 
     /// Takes one accepted step (retrying rejected ones) toward `t_end` and returns its
     /// dense output. Calling it after `t_end` was reached returns the last segment again.
-    pub fn step(&mut self) -> Result<DenseSegment<N>, Error> {
-        if let (true, Some(seg)) = (self.is_done(), self.last) {
-            return Ok(seg);
+    pub fn step(&mut self) -> Result<&DenseSegment<N>, Error> {
+        if !(self.is_done() && self.has_last) {
+            self.advance()?;
         }
+        Ok(&self.last)
+    }
+
+    /// One accepted step, its dense output left in `self.last`.
+    fn advance(&mut self) -> Result<(), Error> {
         loop {
             if self.stats.accepted_steps + self.stats.rejected_steps >= self.opts.max_steps {
                 return Err(Error::MaxStepsExceeded {
@@ -527,8 +542,9 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
                 self.y = y_acc;
                 self.k1 = k_next;
                 self.h = h_new.min(self.opts.h_max);
-                self.last = Some(seg);
-                return Ok(seg);
+                self.last = seg;
+                self.has_last = true;
+                return Ok(());
             }
             self.stats.rejected_steps += 1;
             self.last_rejected = true;
@@ -659,13 +675,14 @@ where
     let mut st = Stepper::new(sys, t0, y0, t_end, opts)?;
     let mut g_prev = (events.g)(t0, &y0);
     while !st.is_done() {
-        let seg = st.step()?;
-        let g_new = (events.g)(seg.t1(), st.y());
+        st.step()?;
+        let seg = &st.last;
+        let g_new = (events.g)(seg.t1(), &st.y);
         // Locate every crossing in this step, then report them in time order.
         let mut hits: [Option<EventHit<N>>; K] = [None; K];
         for k in 0..K {
             if events.direction[k].accepts(g_prev[k], g_new[k]) {
-                let tc = locate(&seg, |t, y| (events.g)(t, y)[k], g_prev[k], g_new[k]);
+                let tc = locate(seg, |t, y| (events.g)(t, y)[k], g_prev[k], g_new[k]);
                 hits[k] = Some(EventHit {
                     index: k,
                     t: tc,

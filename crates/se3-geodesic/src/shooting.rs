@@ -219,7 +219,7 @@ fn integrate<S: OdeSystem<M>, const M: usize>(
     let mut st = Stepper::new(sys, 0.0, y0, 1.0, opts)?;
     while !st.is_done() {
         let seg = st.step()?;
-        on_segment(&seg)?;
+        on_segment(seg)?;
     }
     Ok((*st.y(), st.stats()))
 }
