@@ -56,6 +56,7 @@ impl BallState {
 /// denominator `(v_x ω_y − v_y ω_x)²` vanishes, `f = 1` if `ω_z = 0` and `f = 0` otherwise.
 /// Written as `|d| / √(d² + n)` with `d = v_x ω_y − v_y ω_x`, `n = (v_x² + v_y²) ω_z²`,
 /// which equals eq. (3) wherever it is defined and needs no division by `d`.
+#[inline]
 pub fn spin_factor(v: &Vector3<f64>, w: &Vector3<f64>) -> f64 {
     let d = v.x * w.y - v.y * w.x;
     if w.z == 0.0 && d.is_finite() {

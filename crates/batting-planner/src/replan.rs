@@ -148,11 +148,14 @@ pub struct Replanned {
 
 /// The scratch storage of a replanning loop: the incoming ball's hybrid path (about
 /// 132 kB), refilled in place at every replan ([`HybridPath::rebuild`]) instead of built
-/// anew (which spends 12 of its 16 µs initialising the storage). Keep one per control loop
-/// (boxed, or in a static), and call [`Replanner::replan`] at every new estimate.
+/// anew (which spends 12 of its 16 µs initialising the storage), and the shooting solver's
+/// step buffer (150 kB, `se3_geodesic::Scratch`, ≈ 3.4 µs to initialise). Keep one per
+/// control loop (boxed, or in a static), and call [`Replanner::replan`] at every new
+/// estimate.
 #[derive(Debug, Clone, Default)]
 pub struct Replanner {
     path: Option<HybridPath>,
+    scratch: Option<se3_geodesic::Scratch>,
     /// The last backward solution's sensitivity, with the `v⁺` it belongs to.
     landing: Option<(Vector3<f64>, LandingSensitivity)>,
 }
@@ -524,11 +527,12 @@ impl Replanner {
             warm_start: warm.shooting,
             ..se3_geodesic::Options::default()
         };
-        let mut trajectory = se3_geodesic::plan(start, &end, t_now, t_b, &se3_opts)?;
+        let scratch = self.scratch.get_or_insert_with(se3_geodesic::Scratch::new);
+        let mut trajectory = se3_geodesic::plan_in(start, &end, t_now, t_b, &se3_opts, scratch)?;
         let mut mismatch = start_mismatch(&trajectory, start)?;
         if mismatch > CONTINUITY_TOLERANCE && trajectory.solver() == SolverUsed::ClosedForm {
             se3_opts.solver = Solver::Shooting;
-            trajectory = se3_geodesic::plan(start, &end, t_now, t_b, &se3_opts)?;
+            trajectory = se3_geodesic::plan_in(start, &end, t_now, t_b, &se3_opts, scratch)?;
             mismatch = start_mismatch(&trajectory, start)?;
         }
         if mismatch > CONTINUITY_TOLERANCE {

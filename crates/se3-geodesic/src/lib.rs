@@ -269,7 +269,13 @@ impl Rotational {
 
 /// Shooting: from `opts.warm_start` if given (falling back to the cold start if that
 /// fails), else cold; with what became of the warm start.
-fn shoot(p: &Problem, d: f64, opts: &Options) -> (Result<Rotational, Error>, WarmStart) {
+fn shoot(
+    p: &Problem,
+    d: f64,
+    opts: &Options,
+    scratch: &mut Scratch,
+) -> (Result<Rotational, Error>, WarmStart) {
+    let steps = &mut scratch.steps;
     let mut spent = shooting::ShootingStats::default();
     let mut warm = WarmStart::NotUsed;
     if let Some(g) = &opts.warm_start {
@@ -279,7 +285,7 @@ fn shoot(p: &Problem, d: f64, opts: &Options) -> (Result<Rotational, Error>, War
             g.first_integral * (d * d * d),
         );
         let x0 = Vector6::new(w0.x, w0.y, w0.z, c.x, c.y, c.z);
-        match shooting::solve_warm(p, d, opts, &x0) {
+        match shooting::solve_warm(p, d, opts, &x0, steps) {
             Ok(s) => return (Ok(from_shooting(s, &spent)), WarmStart::Converged),
             Err((_, st)) => {
                 spent = st;
@@ -288,9 +294,22 @@ fn shoot(p: &Problem, d: f64, opts: &Options) -> (Result<Rotational, Error>, War
         }
     }
     (
-        shooting::solve(p, d, opts).map(|s| from_shooting(s, &spent)),
+        shooting::solve(p, d, opts, steps).map(|s| from_shooting(s, &spent)),
         warm,
     )
+}
+
+/// [`shoot`] in the caller's scratch, or in one made here (only when shooting is needed).
+fn shoot_in(
+    p: &Problem,
+    d: f64,
+    opts: &Options,
+    scratch: Option<&mut Scratch>,
+) -> (Result<Rotational, Error>, WarmStart) {
+    match scratch {
+        Some(s) => shoot(p, d, opts, s),
+        None => shoot(p, d, opts, &mut Scratch::new()),
+    }
 }
 
 /// The diagnostics of a shooting solve, with the work of a failed warm start added.
@@ -323,6 +342,36 @@ fn collocate(p: &Problem, opts: &Options) -> Result<Rotational, Error> {
     })
 }
 
+/// Scratch storage of the shooting solver: the dense output of its final integrations
+/// (150 kB, `Box` it). [`plan`] makes one for each solve that shoots, whose initialisation
+/// (≈ 3.4 µs) a caller planning repeatedly — a replanner — saves by keeping one and calling
+/// [`plan_in`]. It holds nothing between calls: any scratch gives the same trajectory.
+#[derive(Clone)]
+pub struct Scratch {
+    steps: shooting::Steps,
+}
+
+impl Scratch {
+    /// A scratch buffer.
+    pub fn new() -> Self {
+        Self {
+            steps: shooting::Steps::new(),
+        }
+    }
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl core::fmt::Debug for Scratch {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("Scratch")
+    }
+}
+
 /// Plans the minimum-acceleration trajectory from `start` at `t_a` to `end` at `t_b` (s).
 ///
 /// Errors: [`Error::EmptyInterval`], [`Error::NonFinite`], [`Error::NotOrthonormal`],
@@ -336,6 +385,32 @@ pub fn plan(
     t_a: f64,
     t_b: f64,
     opts: &Options,
+) -> Result<Trajectory, Error> {
+    plan_with(start, end, t_a, t_b, opts, None)
+}
+
+/// [`plan`] with the caller's [`Scratch`] (no 150 kB buffer initialised per solve).
+///
+/// # Errors
+/// As [`plan`].
+pub fn plan_in(
+    start: &BoundaryState,
+    end: &BoundaryState,
+    t_a: f64,
+    t_b: f64,
+    opts: &Options,
+    scratch: &mut Scratch,
+) -> Result<Trajectory, Error> {
+    plan_with(start, end, t_a, t_b, opts, Some(scratch))
+}
+
+fn plan_with(
+    start: &BoundaryState,
+    end: &BoundaryState,
+    t_a: f64,
+    t_b: f64,
+    opts: &Options,
+    scratch: Option<&mut Scratch>,
 ) -> Result<Trajectory, Error> {
     opts.validate()?;
     validate_interval(t_a, t_b)?;
@@ -354,7 +429,7 @@ pub fn plan(
             Err(off_axis) => return Err(Error::ClosedFormNotApplicable { off_axis }),
         },
         Solver::Shooting => {
-            let (r, warm) = shoot(&p, d, opts);
+            let (r, warm) = shoot_in(&p, d, opts, scratch);
             let mut r = r?;
             r.stats.warm_start = warm;
             r
@@ -363,7 +438,7 @@ pub fn plan(
         Solver::Auto => match closed_form(&p, d, opts.boundary_tol) {
             Ok(g) => Rotational::closed_form(g),
             Err(_) => {
-                let (r, warm) = shoot(&p, d, opts);
+                let (r, warm) = shoot_in(&p, d, opts, scratch);
                 let mut r = match r {
                     Ok(r) => r,
                     Err(_) => {

@@ -59,12 +59,6 @@ const VAR: usize = STATE + 54;
 /// example; beyond this [`Error::CapacityExceeded`] (and, under `Solver::Auto`, the
 /// collocation fallback).
 pub(crate) const MAX_STEPS: usize = 256;
-/// The step buffer of a warm start's final integrations: the planner's replans take 8-40
-/// steps at the default tolerances (64 was too few for some of the random replans of
-/// tests/warm_start.rs, over up to 0.5 s with rates up to 5 rad/s); a longer integration
-/// fails the warm start and the cold path, with [`MAX_STEPS`], takes over. Half the buffer
-/// is half its initialisation (3.4 µs for 256 steps).
-const WARM_MAX_STEPS: usize = 128;
 
 /// The normalised rotational problem.
 #[derive(Debug, Clone, Copy)]
@@ -400,25 +394,28 @@ pub(crate) struct Solved {
     pub stats: ShootingStats,
 }
 
-/// The dense output of one integration, step by step, on the stack.
-struct Steps<const N: usize> {
-    segs: [Option<DenseSegment<STATE>>; N],
+/// The dense output of one final integration, step by step: [`MAX_STEPS`] segments
+/// (150 kB). Initialising it costs ≈ 3.4 µs (a 150 kB write), which a caller who keeps
+/// one across plans ([`crate::Scratch`]) pays once.
+#[derive(Clone)]
+pub(crate) struct Steps {
+    segs: [Option<DenseSegment<STATE>>; MAX_STEPS],
     len: usize,
 }
 
-impl<const N: usize> Steps<N> {
-    fn new() -> Self {
+impl Steps {
+    pub(crate) fn new() -> Self {
         Self {
-            segs: [None; N],
+            segs: [None; MAX_STEPS],
             len: 0,
         }
     }
 
     fn push(&mut self, s: &DenseSegment<STATE>) -> Result<(), Error> {
-        if self.len == N {
+        if self.len == MAX_STEPS {
             return Err(Error::CapacityExceeded {
                 what: "shooting integration steps",
-                capacity: N,
+                capacity: MAX_STEPS,
             });
         }
         self.segs[self.len] = Some(*s);
@@ -451,8 +448,8 @@ fn node(tau: f64, y: &SVector<f64, STATE>) -> [f64; STORED] {
 /// Resamples the dense output at Chebyshev nodes, raising the degree until the interpolant
 /// agrees with the dense output to `tol` (relative to each component's largest node value,
 /// at least 1) at every midpoint between consecutive nodes.
-fn resample<const N: usize>(
-    steps: &Steps<N>,
+fn resample(
+    steps: &Steps,
     tol: f64,
     max_nodes: usize,
     path: &mut ChebyshevPath,
@@ -549,7 +546,12 @@ fn not_converged(opts: &Options, stats: &ShootingStats, residual: f64) -> Error 
 /// `x ← x − J⁻¹ r(x)` with residuals integrated to the requested `rtol`, `atol`, reusing
 /// LM's last Jacobian, until the boundary tolerance is met; the last of these integrations
 /// is the stored trajectory.
-pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved, Error> {
+pub(crate) fn solve(
+    p: &Problem,
+    duration: f64,
+    opts: &Options,
+    steps: &mut Steps,
+) -> Result<Solved, Error> {
     let (rk, coarse, rk_jac) = tolerances(opts);
     let kind = opts.integrator;
     let x0 = initial_guess(p);
@@ -583,7 +585,7 @@ pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved
     };
     stats.jacobian_evaluations = lm.njev.get();
     stats.steps = lm.steps.get();
-    polish::<MAX_STEPS>(
+    polish(
         p,
         duration,
         opts,
@@ -592,6 +594,7 @@ pub(crate) fn solve(p: &Problem, duration: f64, opts: &Options) -> Result<Solved
         &rk,
         &mut stats,
         f64::INFINITY,
+        steps,
     )
 }
 
@@ -610,6 +613,7 @@ pub(crate) fn solve_warm(
     duration: f64,
     opts: &Options,
     x0: &Vector6<f64>,
+    steps: &mut Steps,
 ) -> Result<Solved, (Error, ShootingStats)> {
     let (rk, _, rk_jac) = tolerances(opts);
     let mut stats = ShootingStats::default();
@@ -650,7 +654,7 @@ pub(crate) fn solve_warm(
     }
     stats.jacobian_evaluations = lm.njev.get();
     stats.steps = lm.steps.get();
-    polish::<WARM_MAX_STEPS>(
+    polish(
         p,
         duration,
         opts,
@@ -659,14 +663,17 @@ pub(crate) fn solve_warm(
         &rk,
         &mut stats,
         WARM_CHORD_BELOW,
+        steps,
     )
     .map_err(|e| (e, stats))
 }
 
 /// Stage 2: chord-Newton iterations from `x` with the Jacobian `jac` (integrated at `x`
 /// when it is needed and not given), residuals at the final tolerances `rk`, each
-/// iteration halving the residual, at most `MAX_POLISH`; then the resampled path.
-fn polish<const N: usize>(
+/// iteration halving the residual, at most `MAX_POLISH`; then the resampled path. The
+/// integrations' dense output goes to `steps` (capped at its limit).
+#[allow(clippy::too_many_arguments)]
+fn polish(
     p: &Problem,
     duration: f64,
     opts: &Options,
@@ -675,12 +682,12 @@ fn polish<const N: usize>(
     rk: &rk45::Options,
     stats: &mut ShootingStats,
     refresh_above: f64,
+    steps: &mut Steps,
 ) -> Result<Solved, Error> {
     let kind = opts.integrator;
     let tol_rot = opts.boundary_tol;
     let tol_om = opts.boundary_tol * duration;
     let mut lu = jac.map(|j| j.lu());
-    let mut steps = Steps::<N>::new();
     let mut prev = f64::INFINITY;
     let mut refreshed = false;
     for _ in 0..MAX_POLISH {
@@ -698,7 +705,7 @@ fn polish<const N: usize>(
         if res_rot <= tol_rot && res_om <= tol_om {
             let mut path = ChebyshevPath::new();
             // The dense output is accurate to about rtol; resample to a decade above it.
-            resample(&steps, 10.0 * rk.rtol, opts.max_nodes, &mut path)?;
+            resample(steps, 10.0 * rk.rtol, opts.max_nodes, &mut path)?;
             stats.nodes = path.len();
             return Ok(Solved {
                 path,

@@ -83,12 +83,11 @@ pub(crate) fn right_jacobian(theta: &Vector3<f64>) -> Matrix3<f64> {
 /// The coefficient `c(φ) = 1/φ² − (1 + cos φ)/(2 φ sin φ)` of `S(θ)²` in `J_r⁻¹`.
 fn inv_jacobian_coefficient(p2: f64) -> f64 {
     if p2 < SERIES_ANGLE * SERIES_ANGLE {
-        // From cot x = 1/x − x/3 − x³/45 − 2x⁵/945 − x⁷/4725 − 2x⁹/93555 at x = φ/2.
+        // From cot x = 1/x − x/3 − x³/45 − 2x⁵/945 − x⁷/4725 − 2x⁹/93555 at x = φ/2; in
+        // Horner form with the reciprocals folded at compile time (no division).
         1.0 / 12.0
-            + p2 / 720.0
-            + p2 * p2 / 30_240.0
-            + p2 * p2 * p2 / 1_209_600.0
-            + p2 * p2 * p2 * p2 / 47_900_160.0
+            + p2 * (1.0 / 720.0
+                + p2 * (1.0 / 30_240.0 + p2 * (1.0 / 1_209_600.0 + p2 * (1.0 / 47_900_160.0))))
     } else {
         let phi = p2.sqrt();
         1.0 / p2 - (1.0 + phi.cos()) / (2.0 * phi * phi.sin())

@@ -350,3 +350,25 @@ fn a_non_finite_warm_start_is_rejected() {
     }
     let _ = angle_between; // shared helper
 }
+
+#[test]
+fn a_kept_scratch_gives_the_same_trajectories() {
+    // The scratch only holds the step buffer during a solve: planning in one that earlier
+    // solves (cold, warm, another problem) have used gives bit-identical trajectories.
+    let (a, b) = moving();
+    let mut scratch = Box::new(se3_geodesic::Scratch::new());
+    let cold = plan(&a, &b, 0.0, 0.08, &shooting(None)).unwrap();
+    let warm_opts = shooting(Some(cold.shooting_guess_at(0.03).unwrap()));
+    let from = state_at(&cold, 0.03);
+    let mut other = b;
+    other.orientation = yx(1.1, 0.05);
+    for _ in 0..2 {
+        let kept = se3_geodesic::plan_in(&a, &b, 0.0, 0.08, &shooting(None), &mut scratch).unwrap();
+        assert_eq!(kept, cold);
+        let w = plan(&from, &other, 0.03, 0.08, &warm_opts).unwrap();
+        let wk =
+            se3_geodesic::plan_in(&from, &other, 0.03, 0.08, &warm_opts, &mut scratch).unwrap();
+        assert_eq!(w, wk);
+        assert_eq!(wk.stats().warm_start, WarmStart::Converged);
+    }
+}
