@@ -3,12 +3,14 @@
 //! the estimator at the replan time, warm-started (the previous `v⁺` corrected by the
 //! previous landing sensitivity, and the previous BVP unknowns) and cold; the warm start
 //! without the sensitivity (what a fresh `Replanner` does); the same with an unchanged
-//! estimate; and the whole first plan for scale. The refinement is what consecutive
+//! estimate; the warm replan 2 ms after a previous replan (`replan_warm_steady`: the 500 Hz
+//! loop's steady state, where the previous plan is that recent); and the whole first plan
+//! for scale. The refinement is what consecutive
 //! estimates of the closed loop differ by (500 Hz camera, σ = 2 mm, 100 ms window: median
 //! 1.1 mm in the impact point, 4 mm/s in its velocity): 0.5 mm and 4 mm/s at t_now, which
 //! moves the impact point by 1.6 mm. The allocation profiler shows that none of them
-//! touches the heap. Before the benchmarks, the median stage times of 2000 warm replans are
-//! printed.
+//! touches the heap. Before the benchmarks, the median stage times of 2000 warm replans
+//! (from the first plan) at each `t_now` are printed.
 //!
 //! `cargo bench -p batting-planner --bench replan`
 
@@ -89,6 +91,43 @@ impl Case {
             truth: (t_now, truth),
             refined: (t_now, refined),
         }
+    }
+
+    /// A replan at `t_now` from a replan `gap` s earlier (itself warm-started from the
+    /// first plan, with the exact ball): the closed loop's steady state, where the previous
+    /// plan is a few milliseconds old (500 Hz camera: 2 ms).
+    fn steady(t_now: f64, gap: f64) -> Self {
+        let mut case = Self::new(t_now - gap);
+        let (truth, warm) = (case.truth, case.warm);
+        let previous = case.warm(&truth, &warm).plan;
+        let (_, landing) = case.replanner.landing_sensitivity().unwrap();
+        let pose = previous.motion.eval(t_now).unwrap();
+        case.paddle = PaddleStart {
+            position: pose.position,
+            orientation: pose.orientation,
+            velocity: pose.velocity,
+            angular_velocity: pose.angular_velocity,
+        };
+        case.warm = WarmGuess {
+            velocity_after: Some(previous.impact.ball_velocity_after),
+            shooting: previous.motion.trajectory.shooting_guess_at(t_now).ok(),
+            landing: Some(landing),
+        };
+        let BallSource::State(s0) = &case.req.ball else {
+            unreachable!()
+        };
+        let truth =
+            ball_dynamics::propagate(&case.req.params.ball, s0, t_now, &FlightOptions::planning())
+                .unwrap()
+                .0;
+        let mut refined = truth;
+        refined.position += Vector3::new(4e-4, -3e-4, 2e-4);
+        refined.velocity += Vector3::new(3e-3, -2e-3, 2e-3);
+        case.t_now = t_now;
+        case.first = previous;
+        case.truth = (t_now, truth);
+        case.refined = (t_now, refined);
+        case
     }
 
     fn warm(&mut self, estimate: &(f64, BallState), warm: &WarmGuess) -> Replanned {
@@ -179,6 +218,15 @@ fn main() {
 #[divan::bench(args = [0.05, 0.25, 0.45])]
 fn replan_warm(bencher: Bencher, t_now: f64) {
     let mut case = Case::new(t_now);
+    let (refined, warm) = (case.refined, case.warm);
+    bencher.bench_local(|| case.warm(black_box(&refined), &warm));
+}
+
+/// The warm replan at `t_now` (s) 2 ms after the previous replan (the 500 Hz loop's steady
+/// state), with the same refinement of the estimate.
+#[divan::bench(args = [0.05, 0.25, 0.45])]
+fn replan_warm_steady(bencher: Bencher, t_now: f64) {
+    let mut case = Case::steady(t_now, 0.002);
     let (refined, warm) = (case.refined, case.warm);
     bencher.bench_local(|| case.warm(black_box(&refined), &warm));
 }
