@@ -186,6 +186,16 @@ fn main() {
     for t_now in [0.05, 0.25, 0.45] {
         let mut case = Case::new(t_now);
         let (refined, warm) = (case.refined, case.warm);
+        let st = case.warm(&refined, &warm).plan.motion.trajectory.stats();
+        println!(
+            "warm replan at t_now = {t_now} s: shooting {} residual + {} variational \
+             integrations, {} steps ({} in the final one), {} nodes",
+            st.residual_evaluations,
+            st.jacobian_evaluations,
+            st.integration_steps,
+            st.final_steps,
+            st.nodes
+        );
         let mut rows: Vec<[f64; 6]> = (0..2000)
             .map(|_| {
                 let t = case.warm(&refined, &warm).plan.timing;

@@ -12,9 +12,14 @@ use crate::storage::FixedVec;
 
 /// Largest number of Chebyshev nodes of a stored path (polynomial degree 64).
 pub const MAX_NODES: usize = 65;
-/// Polynomial degrees tried, in order, by both the collocation and the resampling of the
-/// shooting solution.
+/// Polynomial degrees tried, in order, by the collocation.
 pub(crate) const DEGREES: [usize; 5] = [16, 24, 32, 48, 64];
+/// Polynomial degrees tried, in order, by the resampling of the shooting solution: from 8,
+/// since the resampling only evaluates the dense output (a degree that fails costs its
+/// 2n + 1 evaluations, ≈ 2 µs at n = 8), and every later evaluation of the stored path
+/// costs O(n). The Sec. 6.1 replans over 0.05-0.45 s (`benches/replan.rs` of the planner)
+/// need 12 (from 0.05 s and 0.25 s) and 8 (from 0.45 s), where 16 was the first tried.
+pub(crate) const RESAMPLE_DEGREES: [usize; 7] = [8, 12, 16, 24, 32, 48, 64];
 /// Stored per node: `τ`, `q` (nalgebra order `i, j, k, w`), `Ω`, `W`, energy `∫₀^τ |W|²`.
 pub(crate) const STORED: usize = 12;
 

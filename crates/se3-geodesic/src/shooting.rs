@@ -44,7 +44,7 @@ use rk45::{DenseSegment, OdeSystem, Stepper};
 
 use crate::Error;
 use crate::options::{Options, ShootingIntegrator};
-use crate::path::{ChebyshevPath, DEGREES, STORED, chebyshev_tau};
+use crate::path::{ChebyshevPath, RESAMPLE_DEGREES, STORED, chebyshev_tau};
 use crate::so3::{
     SERIES_ANGLE, exp_q, log_q, quat_from_coords, quat_mul_pure, right_jacobian_inv,
     right_jacobian_inv_mul,
@@ -454,7 +454,7 @@ fn resample(
     max_nodes: usize,
     path: &mut ChebyshevPath,
 ) -> Result<(), Error> {
-    for &n in DEGREES.iter().filter(|&&d| d < max_nodes) {
+    for &n in RESAMPLE_DEGREES.iter().filter(|&&d| d < max_nodes) {
         path.clear();
         let mut scale = [1.0f64; STORED];
         for j in 0..=n {
