@@ -35,7 +35,7 @@ pub(crate) fn track_options(sigmas: (f64, f64)) -> aero_solve::TrackOptions {
     aero_solve::TrackOptions::new(sigmas.0, sigmas.1)
 }
 
-fn request(
+pub(crate) fn request(
     impact: &BallState,
     target: &Vector3<f64>,
     flight_time: f64,
@@ -74,34 +74,6 @@ pub(crate) fn return_watch(impact: &BallState, target: &Vector3<f64>) -> aero_so
             .then_some(ball_dynamics::table::NET_X),
         descent_z: Some(target.z),
     }
-}
-
-/// Eq. (8) in the full model: v⁺ and ω⁺, stopped at the landing error
-/// `landing_tolerance` (m; the default of `aero-solve` is 1e-9), and the return as its
-/// flight saw it.
-pub(crate) fn backward_full_to(
-    p: &PlannerParameters,
-    impact: &BallState,
-    target: &Vector3<f64>,
-    flight_time: f64,
-    spin_yz: (f64, f64),
-    landing_tolerance: f64,
-) -> Result<(Vector3<f64>, Vector3<f64>, FlownReturn), Error> {
-    let sol = aero_solve::backward(
-        &p.ball,
-        &request(impact, target, flight_time, spin_yz),
-        &aero_solve::BackwardOptions {
-            landing_tolerance,
-            watch: return_watch(impact, target),
-            ..aero_solve::BackwardOptions::default()
-        },
-    )?;
-    let flown = FlownReturn {
-        flight_time,
-        end: sol.landing,
-        crossings: sol.crossings,
-    };
-    Ok((sol.velocity_after, sol.spin_after, flown))
 }
 
 /// Liu et al. (2012): v⁺ from the closed form of model (6).

@@ -5,11 +5,13 @@ use std::time::Instant;
 
 use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::{BallState, FlightOptions, StopReason, Stops, table};
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use rk45::Direction;
+use se3_geodesic::SolverUsed;
 
 use crate::impact::{ImpactSelection, UnreturnableReason};
 use crate::params::PlannerParameters;
+use crate::replan::{CONTINUITY_TOLERANCE, WarmGuess, start_mismatch};
 use crate::scenario::{BallSource, ContactModel, Method, Objective, PlanRequest};
 use crate::stroke::PaddleMotion;
 use crate::{Error, impact, layers};
@@ -109,6 +111,63 @@ pub(crate) struct Stroke {
     pub(crate) times: [f64; 3],
     /// The return as the full backward solution flew it (`None` for Liu's closed form).
     pub(crate) flown: Option<layers::FlownReturn>,
+    /// What the backward solution did (`None` for Liu's closed form).
+    pub(crate) backward: Option<BackwardWork>,
+}
+
+/// The work of a full backward solution, and what a replanner keeps of it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BackwardWork {
+    /// What became of its warm start.
+    pub(crate) warm_start: aero_solve::WarmStart,
+    /// Its iterations (Jacobian evaluations).
+    pub(crate) iterations: usize,
+    /// Its flights, residual and variational.
+    pub(crate) flights: usize,
+    /// `∂p(T)/∂v⁺` near the answer: the solution's, or the warm start's when no variational
+    /// flight replaced it (`None`: neither).
+    pub(crate) jacobian: Option<Matrix3<f64>>,
+}
+
+/// Where a stroke's trajectory starts and what the iterative layers start from: the
+/// request's paddle at t = 0 and cold starts for a plan ([`StrokeStart::cold`]); the
+/// commanded state at `t_now` and the previous solution's warm starts for a replan.
+pub(crate) struct StrokeStart<'a> {
+    /// The trajectory's start time, s.
+    pub(crate) t: f64,
+    /// The paddle's state there.
+    pub(crate) state: se3_geodesic::BoundaryState,
+    /// Warm starts of the backward solution and the shooting.
+    pub(crate) warm: &'a WarmGuess,
+    /// Whether the motion must continue `state` to [`CONTINUITY_TOLERANCE`] (a replan): a
+    /// closed-form trajectory that does not is planned again by shooting, and one that
+    /// still does not is an error.
+    pub(crate) continuous: bool,
+    /// The shooting's step buffer, if the caller keeps one.
+    pub(crate) scratch: Option<&'a mut se3_geodesic::Scratch>,
+}
+
+impl StrokeStart<'static> {
+    /// The request's paddle at t = 0, cold.
+    pub(crate) fn cold(req: &PlanRequest) -> Self {
+        static COLD: WarmGuess = WarmGuess {
+            velocity_after: None,
+            shooting: None,
+            landing: None,
+        };
+        Self {
+            t: 0.0,
+            state: se3_geodesic::BoundaryState {
+                position: req.paddle.position,
+                velocity: req.paddle.velocity,
+                orientation: req.paddle.orientation,
+                angular_velocity: req.paddle.angular_velocity,
+            },
+            warm: &COLD,
+            continuous: false,
+            scratch: None,
+        }
+    }
 }
 
 /// The landing tolerance of the backward solutions inside the workspace search, m.
@@ -125,28 +184,85 @@ pub(crate) struct Stroke {
 pub const SEARCH_LANDING_TOLERANCE: f64 = 1e-3;
 
 /// Backward solution (8), reset-map inverse (9)-(10) and the paddle trajectory (12)-(16)
-/// for the ball in `impact_state` at `t_i`; the full backward solution stops at the landing
-/// error `landing_tolerance` (m).
+/// over [0, t_i − ε] for the ball in `impact_state` at `t_i`; the full backward solution
+/// stops at the landing error `landing_tolerance` (m).
 pub(crate) fn stroke(
     req: &PlanRequest,
     impact_state: &BallState,
     t_i: f64,
     landing_tolerance: f64,
 ) -> Result<Stroke, Error> {
+    stroke_from(
+        req,
+        impact_state,
+        t_i,
+        landing_tolerance,
+        StrokeStart::cold(req),
+    )
+}
+
+/// [`stroke`] with its trajectory over `[from.t, t_i − ε]` from `from.state`, and the
+/// iterative layers warm-started from `from.warm`: the backward solution from the previous
+/// `v⁺` (first corrected, with the previous landing sensitivity, for the moved impact
+/// point and target; then chord steps with its Jacobian), the shooting from the previous
+/// unknowns. Each falls back to its cold start if its warm start fails.
+pub(crate) fn stroke_from(
+    req: &PlanRequest,
+    impact_state: &BallState,
+    t_i: f64,
+    landing_tolerance: f64,
+    from: StrokeStart<'_>,
+) -> Result<Stroke, Error> {
     let p = &req.params;
+    let warm = from.warm;
     // Backward solution, eq. (8): the post-impact velocity (and the spin it implies).
     let t0 = Instant::now();
-    let (v_after, flown) = match req.method {
+    let (v_after, flown, backward) = match req.method {
         Method::Full => {
-            let (v, _, flown) = layers::backward_full_to(
-                p,
-                impact_state,
-                &req.target,
-                req.flight_time,
-                req.spin_after_yz,
-                landing_tolerance,
+            let initial_guess = match (warm.velocity_after, warm.landing) {
+                (Some(v), Some(l)) if l.flight_time == req.flight_time => {
+                    // First order: the landing moves with the impact point one for one
+                    // (no position-dependent force) and by J Δv⁺ (`LandingSensitivity`).
+                    let shift =
+                        (req.target - l.target) - (impact_state.position - l.impact_position);
+                    Some(l.jacobian.lu().solve(&shift).map_or(v, |dv| v + dv))
+                }
+                (v, _) => v,
+            };
+            let sol = aero_solve::backward(
+                &p.ball,
+                &layers::request(
+                    impact_state,
+                    &req.target,
+                    req.flight_time,
+                    req.spin_after_yz,
+                ),
+                &aero_solve::BackwardOptions {
+                    landing_tolerance,
+                    initial_guess,
+                    initial_jacobian: warm.landing.map(|l| l.jacobian),
+                    watch: layers::return_watch(impact_state, &req.target),
+                    ..aero_solve::BackwardOptions::default()
+                },
             )?;
-            (v, Some(flown))
+            // A warm solve that needed no Jacobian returns the given one, or zero.
+            let jacobian = if sol.jacobian != Matrix3::zeros() {
+                Some(sol.jacobian)
+            } else {
+                warm.landing.map(|l| l.jacobian)
+            };
+            let flown = layers::FlownReturn {
+                flight_time: req.flight_time,
+                end: sol.landing,
+                crossings: sol.crossings,
+            };
+            let work = BackwardWork {
+                warm_start: sol.warm_start,
+                iterations: sol.iterations,
+                flights: sol.stats.residual_flights + sol.stats.jacobian_flights,
+                jacobian,
+            };
+            (sol.velocity_after, Some(flown), Some(work))
         }
         Method::Liu => {
             let (v, _) = layers::backward_liu(
@@ -156,7 +272,7 @@ pub(crate) fn stroke(
                 req.flight_time,
                 req.spin_after_yz,
             )?;
-            (v, None)
+            (v, None, None)
         }
     };
     let backward_us = micros(t0);
@@ -181,22 +297,43 @@ pub(crate) fn stroke(
         ContactModel::Paper => impact_state.position,
     };
 
-    // Trajectory, eqs. (12)-(16), over [0, t_i − ε] (Sec. 6.3).
+    // Trajectory, eqs. (12)-(16), over [from.t, t_i − ε] (Sec. 6.3).
     let t0 = Instant::now();
     let t_b = t_i - p.epsilon;
-    let start = se3_geodesic::BoundaryState {
-        position: req.paddle.position,
-        velocity: req.paddle.velocity,
-        orientation: req.paddle.orientation,
-        angular_velocity: req.paddle.angular_velocity,
-    };
+    let start = &from.state;
     let end = se3_geodesic::BoundaryState {
         position: impact_position - paddle.velocity * p.epsilon,
         velocity: paddle.velocity,
         orientation: paddle.orientation,
         angular_velocity: Vector3::zeros(),
     };
-    let trajectory = se3_geodesic::plan(&start, &end, 0.0, t_b, &se3_geodesic::Options::default())?;
+    let mut se3_opts = se3_geodesic::Options {
+        warm_start: warm.shooting,
+        ..se3_geodesic::Options::default()
+    };
+    let mut scratch = from.scratch;
+    let mut solve = |opts: &se3_geodesic::Options| match scratch.as_deref_mut() {
+        Some(s) => se3_geodesic::plan_in(start, &end, from.t, t_b, opts, s),
+        None => se3_geodesic::plan(start, &end, from.t, t_b, opts),
+    };
+    let mut trajectory = solve(&se3_opts)?;
+    if from.continuous {
+        let mut mismatch = start_mismatch(&trajectory, start)?;
+        if mismatch > CONTINUITY_TOLERANCE && trajectory.solver() == SolverUsed::ClosedForm {
+            se3_opts.solver = se3_geodesic::Solver::Shooting;
+            trajectory = solve(&se3_opts)?;
+            mismatch = start_mismatch(&trajectory, start)?;
+        }
+        if mismatch > CONTINUITY_TOLERANCE {
+            return Err(Error::InvalidField {
+                field: "paddle",
+                reason: format!(
+                    "the replanned trajectory starts {mismatch:.3e} away from the commanded \
+                     state (tolerance {CONTINUITY_TOLERANCE:e})"
+                ),
+            });
+        }
+    }
     let trajectory_us = micros(t0);
 
     Ok(Stroke {
@@ -213,6 +350,7 @@ pub(crate) fn stroke(
         },
         times: [backward_us, reset_us, trajectory_us],
         flown,
+        backward,
     })
 }
 
@@ -351,6 +489,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         motion,
         times: [backward_us, reset_us, trajectory_us],
         flown,
+        backward: _,
     } = st;
     let impact_position = motion.impact_position;
 

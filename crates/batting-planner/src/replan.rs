@@ -42,22 +42,26 @@
 //! with the closed loop's typical refinement takes 2 backward flights and 1 variational +
 //! 2 final BVP integrations, against 4 flights and 3 + 6 integrations cold.
 //!
-//! The composition here duplicates `planner::stroke`'s (backward, reset inverse,
-//! trajectory), because that one plans from the request's paddle at t = 0 without warm
-//! starts; the two are to be folded together.
+//! The stages after the impact (backward solution, reset inverse, trajectory) are the
+//! planner's own (`planner::stroke_from`, which [`crate::plan`] runs from the request's
+//! paddle at t = 0, cold); a replan runs them from the commanded state with the warm
+//! starts and the continuity check.
 
 use std::time::Instant;
 
 use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::{BallState, FlightOptions};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use se3_geodesic::{BoundaryState, ShootingGuess, Solver, SolverUsed};
+use se3_geodesic::{BoundaryState, ShootingGuess, SolverUsed};
 
 use crate::contact::{self, Clearance};
 use crate::impact::{self, ImpactSelection};
 use crate::params::PlannerParameters;
-use crate::planner::{ImpactPlan, PaddleAtImpact, Plan, StageTimes, check_above_floor, check_plan};
-use crate::scenario::{BallSource, ContactModel, Method, PaddleStart, PlanRequest};
+use crate::planner::{
+    ImpactPlan, PaddleAtImpact, Plan, StageTimes, Stroke, StrokeStart, check_above_floor,
+    check_plan, stroke_from,
+};
+use crate::scenario::{BallSource, PaddleStart, PlanRequest};
 use crate::stroke::{PaddleMotion, PaddlePose};
 use crate::{Error, layers};
 
@@ -420,140 +424,45 @@ impl Replanner {
         };
         let forward_us = micros(t0);
 
-        // Backward solution, eq. (8), warm-started from the previous v⁺.
-        let t0 = Instant::now();
-        let (v_after, backward_warm, backward_iterations, backward_flights, flown) =
-            match req.method {
-                Method::Full => {
-                    let initial_guess = match (warm.velocity_after, warm.landing) {
-                        (Some(v), Some(l)) if l.flight_time == req.flight_time => {
-                            let shift = (req.target - l.target)
-                                - (impact_state.position - l.impact_position);
-                            Some(l.jacobian.lu().solve(&shift).map_or(v, |dv| v + dv))
-                        }
-                        (v, _) => v,
-                    };
-                    let sol = aero_solve::backward(
-                        &p.ball,
-                        &aero_solve::BackwardRequest {
-                            impact_position: impact_state.position,
-                            velocity_before: impact_state.velocity,
-                            spin_before: impact_state.spin,
-                            target: req.target,
-                            flight_time: req.flight_time,
-                            spin_after_y: req.spin_after_yz.0,
-                            spin_after_z: req.spin_after_yz.1,
-                        },
-                        &aero_solve::BackwardOptions {
-                            initial_guess,
-                            initial_jacobian: warm.landing.map(|l| l.jacobian),
-                            watch: layers::return_watch(&impact_state, &req.target),
-                            ..aero_solve::BackwardOptions::default()
-                        },
-                    )?;
-                    // A warm solve that needed no Jacobian returns the given one, or zero.
-                    let jacobian = if sol.jacobian != Matrix3::zeros() {
-                        Some(sol.jacobian)
-                    } else {
-                        warm.landing.map(|l| l.jacobian)
-                    };
-                    self.landing = jacobian.map(|jacobian| {
-                        (
-                            sol.velocity_after,
-                            LandingSensitivity {
-                                jacobian,
-                                impact_position: impact_state.position,
-                                target: req.target,
-                                flight_time: req.flight_time,
-                            },
-                        )
-                    });
-                    (
-                        sol.velocity_after,
-                        sol.warm_start,
-                        sol.iterations,
-                        sol.stats.residual_flights + sol.stats.jacobian_flights,
-                        Some(layers::FlownReturn {
-                            flight_time: req.flight_time,
-                            end: sol.landing,
-                            crossings: sol.crossings,
-                        }),
-                    )
-                }
-                Method::Liu => {
-                    let (v, _) = layers::backward_liu(
-                        p,
-                        &impact_state,
-                        &req.target,
-                        req.flight_time,
-                        req.spin_after_yz,
-                    )?;
-                    (v, aero_solve::WarmStart::NotGiven, 0, 0, None)
-                }
-            };
-        let backward_us = micros(t0);
-
-        check_above_floor(p, &impact_state)?;
-
-        // Reset-map inverse, eqs. (9)-(10).
-        let t0 = Instant::now();
-        let paddle = reset_map::inverse(
-            &p.paddle,
-            &reset_map::InverseRequest {
-                velocity_before: impact_state.velocity,
-                spin_before: impact_state.spin,
-                velocity_after: v_after,
-                spin_after_y: req.spin_after_yz.0,
-                spin_after_z: req.spin_after_yz.1,
+        // Backward solution (8), reset-map inverse (9)-(10) and the trajectory (12)-(16)
+        // over [t_now, t_i − ε], warm-started: the planner's own stroke, from `start`.
+        let scratch = self.scratch.get_or_insert_with(se3_geodesic::Scratch::new);
+        let st = stroke_from(
+            req,
+            &impact_state,
+            t_i,
+            aero_solve::BackwardOptions::default().landing_tolerance,
+            StrokeStart {
+                t: t_now,
+                state: *start,
+                warm,
+                continuous: true,
+                scratch: Some(scratch),
             },
         )?;
-        let reset_us = micros(t0);
-        let n = paddle.normal.into_inner();
-        let impact_position = match req.contact {
-            ContactModel::RadiusAware => impact_state.position - n * p.ball.r,
-            ContactModel::Paper => impact_state.position,
-        };
-
-        // Trajectory, eqs. (12)-(16), over [t_now, t_i − ε], warm-started.
-        let t0 = Instant::now();
-        let t_b = t_i - p.epsilon;
-        let end = BoundaryState {
-            position: impact_position - paddle.velocity * p.epsilon,
-            velocity: paddle.velocity,
-            orientation: paddle.orientation,
-            angular_velocity: Vector3::zeros(),
-        };
-        let mut se3_opts = se3_geodesic::Options {
-            warm_start: warm.shooting,
-            ..se3_geodesic::Options::default()
-        };
-        let scratch = self.scratch.get_or_insert_with(se3_geodesic::Scratch::new);
-        let mut trajectory = se3_geodesic::plan_in(start, &end, t_now, t_b, &se3_opts, scratch)?;
-        let mut mismatch = start_mismatch(&trajectory, start)?;
-        if mismatch > CONTINUITY_TOLERANCE && trajectory.solver() == SolverUsed::ClosedForm {
-            se3_opts.solver = Solver::Shooting;
-            trajectory = se3_geodesic::plan_in(start, &end, t_now, t_b, &se3_opts, scratch)?;
-            mismatch = start_mismatch(&trajectory, start)?;
-        }
-        if mismatch > CONTINUITY_TOLERANCE {
-            return Err(Error::InvalidField {
-                field: "paddle",
-                reason: format!(
-                    "the replanned trajectory starts {mismatch:.3e} away from the commanded \
-                 state (tolerance {CONTINUITY_TOLERANCE:e})"
-                ),
+        check_above_floor(p, &impact_state)?;
+        if let Some(work) = st.backward {
+            self.landing = work.jacobian.map(|jacobian| {
+                (
+                    st.v_after,
+                    LandingSensitivity {
+                        jacobian,
+                        impact_position: impact_state.position,
+                        target: req.target,
+                        flight_time: req.flight_time,
+                    },
+                )
             });
         }
-        let trajectory_us = micros(t0);
-        let motion = PaddleMotion {
-            trajectory,
-            impact_time: t_i,
-            impact_position,
-            impact_velocity: paddle.velocity,
-            impact_orientation: paddle.orientation,
-            delta: p.delta,
-            decay_rate: p.paddle_decay_rate,
-        };
+        let Stroke {
+            v_after,
+            paddle,
+            motion,
+            times: [backward_us, reset_us, trajectory_us],
+            flown,
+            backward,
+        } = st;
+        let impact_position = motion.impact_position;
 
         // The plan's own checks, from t_now on.
         let impact = ImpactPlan {
@@ -573,9 +482,9 @@ impl Replanner {
         )?;
 
         let stats = ReplanStats {
-            backward: backward_warm,
-            backward_iterations,
-            backward_flights,
+            backward: backward.map_or(aero_solve::WarmStart::NotGiven, |w| w.warm_start),
+            backward_iterations: backward.map_or(0, |w| w.iterations),
+            backward_flights: backward.map_or(0, |w| w.flights),
             trajectory: motion.trajectory.stats().warm_start,
             solver: motion.trajectory.solver(),
         };
