@@ -9,7 +9,8 @@
 //!    bounces ([`HybridPath`]).
 //! 2. **Vision.** From t = 0 at `camera_rate_hz` the ball's centre is measured with
 //!    independent Gaussian noise of σ = `position_sigma` per component (a seeded
-//!    SplitMix64 stream with Box–Muller normals, so a trial depends only on its seed).
+//!    [`crate::robustness::SplitMix64`] stream with Box–Muller normals, so a trial depends
+//!    only on its seed).
 //! 3. **Estimation.** At each planning instant the state is refitted by
 //!    [`aero_solve::fit_track`] (eq. 7 generalised; the spin is known) over the
 //!    measurements of the last `window` seconds (at most [`aero_solve::MAX_TRACK_LEN`]),
@@ -44,6 +45,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::planner::{ImpactPlan, Plan};
 use crate::replan::{ReplanOptions, Replanner, WarmGuess};
+use crate::robustness::SplitMix64;
 use crate::scenario::{
     BallSource, DEFAULT_POSITION_SIGMA, DEFAULT_VELOCITY_SIGMA, PaddleStart, PlanRequest,
 };
@@ -230,29 +232,6 @@ pub struct TrialResult {
     pub first_impact: ImpactPlan,
 }
 
-/// SplitMix64 (Steele, Lea & Flood 2014) with Box–Muller normals: the measurement noise.
-struct Noise(u64);
-
-impl Noise {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in (0, 1].
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) + 1) as f64 / (1u64 << 53) as f64
-    }
-
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (core::f64::consts::TAU * u2).cos()
-    }
-}
-
 /// The truth of a request: its state at t = 0, or a track's fit (at its last measurement).
 fn truth_of(req: &PlanRequest) -> Result<(f64, BallState), Error> {
     match &req.ball {
@@ -305,7 +284,9 @@ pub fn run_trial_with_motion(
     // The vision system: every frame up to t_i − ε (none is used after).
     let dt_cam = 1.0 / cfg.camera_rate_hz;
     let t_last = t_i - p.epsilon;
-    let mut noise = Noise(seed);
+    // The robustness study's generator, seeded with `seed` itself; one normal per pair.
+    let mut noise = SplitMix64::new(seed);
+    let mut normal = move || noise.normal_pair().0;
     let mut track: Vec<Measurement> = Vec::new();
     let mut k = 0u64;
     loop {
@@ -314,7 +295,7 @@ pub fn run_trial_with_motion(
             break;
         }
         let c = truth_path.eval(t)?.position;
-        let e = Vector3::new(noise.normal(), noise.normal(), noise.normal()) * cfg.position_sigma;
+        let e = Vector3::new(normal(), normal(), normal()) * cfg.position_sigma;
         track.push(Measurement::position(t, c + e));
         k += 1;
     }
