@@ -409,6 +409,19 @@ fn integrate_split_observed<S: OdeSystem<N>, const N: usize>(
     Ok((y, st.stats()))
 }
 
+/// A flight's inputs: valid parameters and state, a finite time.
+fn check_flight(params: &Parameters, state: &BallState, t: f64) -> Result<(), Error> {
+    params.validate()?;
+    state.validate()?;
+    if !t.is_finite() {
+        return Err(Error::NonFiniteInput {
+            quantity: "flight time",
+            value: t,
+        });
+    }
+    Ok(())
+}
+
 /// The ball state after flying `t` seconds (either sign) from `state` under the full model
 /// (1)-(3), integrated in pieces between the kinks of `f` (module docs); otherwise the same
 /// integration as [`ball_dynamics::propagate`] with the same options.
@@ -418,14 +431,7 @@ pub fn propagate(
     t: f64,
     opts: &FlightOptions,
 ) -> Result<(BallState, Stats), Error> {
-    params.validate()?;
-    state.validate()?;
-    if !t.is_finite() {
-        return Err(Error::NonFiniteInput {
-            quantity: "flight time",
-            value: t,
-        });
-    }
+    check_flight(params, state, t)?;
     let model = FullModel::new(params, state.spin);
     let (y, stats) = integrate_split(
         &model,
@@ -512,14 +518,7 @@ pub fn propagate_watched(
     opts: &FlightOptions,
     watch: &Watch,
 ) -> Result<(BallState, Stats, Crossings), Error> {
-    params.validate()?;
-    state.validate()?;
-    if !t.is_finite() {
-        return Err(Error::NonFiniteInput {
-            quantity: "flight time",
-            value: t,
-        });
-    }
+    check_flight(params, state, t)?;
     if t < 0.0 {
         return Err(Error::InvalidInput {
             name: "flight time",

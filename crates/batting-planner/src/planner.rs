@@ -367,22 +367,14 @@ fn objective_value(objective: Objective, stroke: &Stroke) -> Result<f64, Error> 
     })
 }
 
-/// Plans a stroke. Allocates nothing on the heap.
-///
-/// The forward solution (7) flies the ball through its table bounces when it has any
-/// before the impact ([`HybridPath`]; a ball that does not bounce is flown directly, as in
-/// the paper); the impact is chosen as [`PlanRequest::impact`] says ([`crate::impact`]).
-/// The stage time `forward` includes the prediction and the impact selection (for the
-/// workspace selection, its whole search, whose backward solutions and trajectories are not
-/// counted again in the other stages).
-pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
-    let t_start = Instant::now();
+/// The request's ball from where it is known: `(t, state)` (t = 0 for a state, the last
+/// measurement's time for a track's fit, eq. 7) and, for a track with the fixed-time
+/// selection, the fit flown directly to `t_i`.
+pub(crate) fn known_ball(
+    req: &PlanRequest,
+) -> Result<((f64, BallState), Option<BallState>), Error> {
     let p = &req.params;
-    let opts = FlightOptions::planning();
-
-    // Forward solution, eq. (7): the ball's known start, then its state at the impact.
-    let t0 = Instant::now();
-    let (ball_start, direct_impact) = match (&req.ball, req.impact) {
+    Ok(match (&req.ball, req.impact) {
         (BallSource::State(s), _) => ((0.0, *s), None),
         (
             BallSource::Track {
@@ -404,7 +396,25 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
             },
             _,
         ) => (layers::fit_track(&p.ball, points, *spin, *sigmas)?, None),
-    };
+    })
+}
+
+/// Plans a stroke. Allocates nothing on the heap.
+///
+/// The forward solution (7) flies the ball through its table bounces when it has any
+/// before the impact ([`HybridPath`]; a ball that does not bounce is flown directly, as in
+/// the paper); the impact is chosen as [`PlanRequest::impact`] says ([`crate::impact`]).
+/// The stage time `forward` includes the prediction and the impact selection (for the
+/// workspace selection, its whole search, whose backward solutions and trajectories are not
+/// counted again in the other stages).
+pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
+    let t_start = Instant::now();
+    let p = &req.params;
+    let opts = FlightOptions::planning();
+
+    // Forward solution, eq. (7): the ball's known start, then its state at the impact.
+    let t0 = Instant::now();
+    let (ball_start, direct_impact) = known_ball(req)?;
     // The trajectory runs over [0, t_i − ε] and the ball is known from ball_start on.
     let earliest = ball_start.0.max(0.0) + p.epsilon;
     let horizon = match req.impact {

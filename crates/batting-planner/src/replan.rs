@@ -54,16 +54,16 @@ use ball_dynamics::{BallState, FlightOptions};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use se3_geodesic::{BoundaryState, ShootingGuess, SolverUsed};
 
+use crate::Error;
 use crate::contact::{self, Clearance};
 use crate::impact::{self, ImpactSelection};
 use crate::params::PlannerParameters;
 use crate::planner::{
     ImpactPlan, PaddleAtImpact, Plan, StageTimes, Stroke, StrokeStart, check_above_floor,
-    check_plan, stroke_from,
+    check_plan, known_ball, stroke_from,
 };
-use crate::scenario::{BallSource, PaddleStart, PlanRequest};
+use crate::scenario::{PaddleStart, PlanRequest};
 use crate::stroke::{PaddleMotion, PaddlePose};
-use crate::{Error, layers};
 
 /// How closely a replan's commanded motion continues the previous one at `t_now`: the
 /// position (m), velocity (m/s), orientation (rad) and body angular velocity (rad/s)
@@ -316,37 +316,15 @@ pub fn start_mismatch(
 }
 
 /// The ball's known start and, for a track with the fixed-time selection, the fit flown to
-/// t_i directly (as `planner::plan` does).
-type Forward = ((f64, BallState), Option<BallState>);
-
-fn forward(req: &PlanRequest, estimate: Option<&(f64, BallState)>) -> Result<Forward, Error> {
-    let p = &req.params;
-    if let Some(&(t, s)) = estimate {
-        return Ok(((t, s), None));
+/// t_i directly (as `planner::plan` does); an estimate, if given, instead.
+fn forward(
+    req: &PlanRequest,
+    estimate: Option<&(f64, BallState)>,
+) -> Result<((f64, BallState), Option<BallState>), Error> {
+    match estimate {
+        Some(&(t, s)) => Ok(((t, s), None)),
+        None => known_ball(req),
     }
-    Ok(match (&req.ball, req.impact) {
-        (BallSource::State(s), _) => ((0.0, *s), None),
-        (
-            BallSource::Track {
-                points,
-                spin,
-                sigmas,
-            },
-            ImpactSelection::Time,
-        ) => {
-            let (start, at) =
-                layers::forward_track(&p.ball, points, *spin, *sigmas, req.impact_time)?;
-            (start, Some(at))
-        }
-        (
-            BallSource::Track {
-                points,
-                spin,
-                sigmas,
-            },
-            _,
-        ) => (layers::fit_track(&p.ball, points, *spin, *sigmas)?, None),
-    })
 }
 
 impl Replanner {
