@@ -68,6 +68,12 @@ pub struct TrackOptions {
     /// Integration of every flight (with its variational equations). Default
     /// [`FlightOptions::planning`].
     pub flight: FlightOptions,
+    /// A warm start: the position (m) and velocity (m/s) at the track's last measurement
+    /// time to start the iteration from, instead of the polynomial fit through the
+    /// positions — e.g. the previous fit flown forward to this time when a measurement
+    /// was added to the window. If the iteration from it fails, [`fit_track`] starts
+    /// again from the polynomial guess. Default `None`.
+    pub initial_guess: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl TrackOptions {
@@ -80,6 +86,7 @@ impl TrackOptions {
             max_iterations: 20,
             tolerance: 1e-10,
             flight: FlightOptions::planning(),
+            initial_guess: None,
         }
     }
 
@@ -109,6 +116,14 @@ impl TrackOptions {
                 name: "tolerance",
                 value: self.tolerance,
                 reason: "must be finite and >= 0",
+            });
+        }
+        if let Some((p, v)) = &self.initial_guess
+            && let Some(&value) = p.iter().chain(v.iter()).find(|c| !c.is_finite())
+        {
+            return Err(Error::NonFiniteInput {
+                quantity: "initial_guess",
+                value,
             });
         }
         self.flight.integrator.validate()?;
@@ -474,7 +489,23 @@ pub fn fit_track(
     params.validate()?;
     opts.validate()?;
     validate_track(track, spin)?;
-    let x0 = initial_guess(track)?;
+    if let Some((p, v)) = opts.initial_guess {
+        let x0 = Vector6::new(p.x, p.y, p.z, v.x, v.y, v.z);
+        if let Ok(fit) = fit_from(params, track, spin, opts, x0) {
+            return Ok(fit);
+        }
+    }
+    fit_from(params, track, spin, opts, initial_guess(track)?)
+}
+
+/// [`fit_track`]'s iteration from `x0`, the state at the last measurement time.
+fn fit_from(
+    params: &Parameters,
+    track: &[Measurement],
+    spin: &Vector3<f64>,
+    opts: &TrackOptions,
+    x0: Vector6<f64>,
+) -> Result<TrackFit, Error> {
     let mut problem = TrackProblem {
         params,
         track,

@@ -90,8 +90,9 @@
 //! ```
 //!
 //! (LM over the 6 state components, Jacobian from the 6×6 state-transition matrix flown
-//! alongside), and [`forward`] flies that state forward to the impact time, with the fit's
-//! covariance. The epoch is the last measurement, not the impact, so nothing is ever flown
+//! alongside, started from a polynomial through the positions or from the caller's guess,
+//! `TrackOptions::initial_guess`: a sliding window's previous fit flown on), and [`forward`]
+//! flies that state forward to the impact time, with the fit's covariance. The epoch is the last measurement, not the impact, so nothing is ever flown
 //! backward past the track: a table bounce in the rolling regime has no inverse. **For now
 //! the track's flight, and the flight from it to the impact, are assumed free of table
 //! bounces** (bounces are a later issue). The whitened residuals of all measurements are

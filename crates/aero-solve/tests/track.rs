@@ -278,3 +278,75 @@ fn bad_tracks_are_typed_errors() {
     let e = forward_from_state(&params, &BallState::new(p, p, spin), -1.0).unwrap_err();
     assert!(matches!(e, Error::InvalidInput { .. }), "{e}");
 }
+
+/// A noisy position track (σ = 2 mm) of `s0` every 2 ms over `[t0, t1]`.
+fn noisy_track(s0: &BallState, t0: f64, t1: f64, rng: &mut SplitMix) -> Vec<Measurement> {
+    let n = ((t1 - t0) / 2e-3).round() as usize;
+    (0..=n)
+        .map(|k| {
+            let t = t0 + 2e-3 * k as f64;
+            let p = truth(s0, t).position;
+            let e = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 2e-3;
+            Measurement::position(t, p + e)
+        })
+        .collect()
+}
+
+#[test]
+fn a_warm_start_converges_to_the_cold_fit_with_less_work() {
+    // A sliding window one measurement on: the previous fit flown to the new last time is
+    // the warm start. Both iterations stop at the 1e-10 relative tolerance on the state, so
+    // the two fits agree to ≈ 1e-10 × the state's size (≈ 1e-9 m, 1e-8 m/s here).
+    let params = Parameters::serra2016();
+    let mut rng = SplitMix(7);
+    for s0 in [sec_6_1_ball(), sidespin_ball()] {
+        let track = noisy_track(&s0, 0.0, 0.102, &mut rng);
+        let (older, newer) = (&track[..track.len() - 1], &track[1..]);
+        let prev = fit_track(&params, older, &s0.spin, &opts()).unwrap();
+        let dt = newer[newer.len() - 1].time - prev.time;
+        let guess = forward_from_state(&params, &prev.state, dt).unwrap();
+        let cold = fit_track(&params, newer, &s0.spin, &opts()).unwrap();
+        let warm_opts = TrackOptions {
+            initial_guess: Some((guess.position, guess.velocity)),
+            ..opts()
+        };
+        let warm = fit_track(&params, newer, &s0.spin, &warm_opts).unwrap();
+        eprintln!(
+            "warm {} / cold {} evaluations; |Δp| {:.1e} m, |Δv| {:.1e} m/s",
+            warm.evaluations,
+            cold.evaluations,
+            (warm.state.position - cold.state.position).norm(),
+            (warm.state.velocity - cold.state.velocity).norm()
+        );
+        assert!((warm.state.position - cold.state.position).norm() < 1e-9);
+        assert!((warm.state.velocity - cold.state.velocity).norm() < 1e-8);
+        assert!(
+            warm.evaluations < cold.evaluations,
+            "warm {} evaluations, cold {}",
+            warm.evaluations,
+            cold.evaluations
+        );
+        // A wild guess (a metre and 10 m/s off) still ends at the same fit.
+        let wild = TrackOptions {
+            initial_guess: Some((
+                guess.position + Vector3::new(1.0, -1.0, 0.5),
+                guess.velocity + Vector3::new(10.0, 5.0, -5.0),
+            )),
+            ..opts()
+        };
+        let w = fit_track(&params, newer, &s0.spin, &wild).unwrap();
+        assert!((w.state.position - cold.state.position).norm() < 1e-9);
+        // A non-finite guess is an input error.
+        let bad = TrackOptions {
+            initial_guess: Some((Vector3::new(f64::NAN, 0.0, 0.0), guess.velocity)),
+            ..opts()
+        };
+        assert!(matches!(
+            fit_track(&params, newer, &s0.spin, &bad),
+            Err(Error::NonFiniteInput {
+                quantity: "initial_guess",
+                ..
+            })
+        ));
+    }
+}

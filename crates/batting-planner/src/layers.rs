@@ -26,7 +26,23 @@ pub(crate) fn fit_track(
     spin: Vector3<f64>,
     sigmas: (f64, f64),
 ) -> Result<(f64, BallState), Error> {
-    let fit = aero_solve::fit_track(params, points, &spin, &track_options(sigmas))?;
+    fit_track_from(params, points, spin, sigmas, None)
+}
+
+/// [`fit_track`] warm-started from a guess of the state at the last measurement time
+/// (`aero_solve::TrackOptions::initial_guess`).
+pub(crate) fn fit_track_from(
+    params: &ball_dynamics::Parameters,
+    points: &[aero_solve::Measurement],
+    spin: Vector3<f64>,
+    sigmas: (f64, f64),
+    guess: Option<&BallState>,
+) -> Result<(f64, BallState), Error> {
+    let opts = aero_solve::TrackOptions {
+        initial_guess: guess.map(|g| (g.position, g.velocity)),
+        ..track_options(sigmas)
+    };
+    let fit = aero_solve::fit_track(params, points, &spin, &opts)?;
     Ok((fit.time, fit.state))
 }
 

@@ -14,7 +14,9 @@
 //! 3. **Estimation.** At each planning instant the state is refitted by
 //!    [`aero_solve::fit_track`] (eq. 7 generalised; the spin is known) over the
 //!    measurements of the last `window` seconds (at most [`aero_solve::MAX_TRACK_LEN`]),
-//!    on the absolute clock: the estimate is the state at the newest measurement.
+//!    on the absolute clock: the estimate is the state at the newest measurement. Each fit
+//!    starts from the previous one flown to the newest measurement
+//!    (`TrackOptions::initial_guess`; 3 flights instead of 4-6 from the polynomial guess).
 //! 4. **Planning.** The first plan at t = `startup` from the paddle's start state
 //!    ([`Replanner::plan_from`]; the paddle waits there until then), then — with
 //!    `replan_rate_hz` — a replan at every tick of that clock while `t < t_i − ε`
@@ -312,15 +314,29 @@ pub fn run_trial_with_motion(
         DEFAULT_VELOCITY_SIGMA,
     );
     let mut estimation_us = 0.0;
+    // Each fit starts from the previous one flown to the newest measurement (a warm start:
+    // one measurement more, one older dropped, moves the optimum by a fraction of σ).
+    let mut previous: Option<(f64, BallState)> = None;
     let mut estimate = |t: f64| -> Result<(usize, (f64, BallState)), Error> {
         let hi = track.partition_point(|m| m.time <= t + CLOCK_SLACK);
         let lo = track[..hi]
             .partition_point(|m| m.time < t - cfg.window)
             .max(hi.saturating_sub(aero_solve::MAX_TRACK_LEN));
         let t0 = Instant::now();
-        let fit = layers::fit_track(&p.ball, &track[lo..hi], spin, fit_sigmas);
+        let window = &track[lo..hi];
+        let guess = match (previous, window.last()) {
+            (Some((tp, sp)), Some(last)) => {
+                ball_dynamics::propagate(&p.ball, &sp, last.time - tp, &FlightOptions::planning())
+                    .ok()
+                    .map(|(s, _)| s)
+            }
+            _ => None,
+        };
+        let fit = layers::fit_track_from(&p.ball, window, spin, fit_sigmas, guess.as_ref());
         estimation_us += t0.elapsed().as_secs_f64() * 1e6;
-        Ok((hi, fit?))
+        let fit = fit?;
+        previous = Some(fit);
+        Ok((hi, fit))
     };
 
     // The first plan, from the paddle's start state at t = startup.
