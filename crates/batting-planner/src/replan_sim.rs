@@ -5,7 +5,7 @@
 //! One trial ([`run_trial`]):
 //!
 //! 1. **Truth.** The ball of the request (its state at t = 0; for a track, the fitted state,
-//!    as [`crate::simulate`] takes it) flies under the full model through its table
+//!    as [`crate::simulate()`] takes it) flies under the full model through its table
 //!    bounces ([`HybridPath`]).
 //! 2. **Vision.** From t = 0 at `camera_rate_hz` the ball's centre is measured with
 //!    independent Gaussian noise of σ = `position_sigma` per component (a seeded
@@ -29,7 +29,7 @@
 //!    from its own start time on. It is continuous in position, velocity, orientation and
 //!    angular velocity at every switch (the replan's contract, `replan::CONTINUITY_TOLERANCE`).
 //! 6. **Contact.** The true ball is flown against the composed paddle with the contact
-//!    event of [`crate::simulate`] (the same logic, here for a composed motion): the
+//!    event of [`crate::simulate()`] (the same logic, here for a composed motion): the
 //!    rebound happens where they actually meet, by the reset map with the velocity of the
 //!    paddle's material point, and the return is flown to the target's height.
 //!

@@ -268,7 +268,7 @@ pub fn truth_state(truth: &PlanRequest) -> Result<BallState, Error> {
 /// (its state at t = 0) under the TRUE parameters `truth.params` meets the paddle motion
 /// of `plan`.
 ///
-/// This is [`simulate`] with the plan's `ball_start` replaced by the truth's: `simulate`
+/// This is [`simulate()`] with the plan's `ball_start` replaced by the truth's: `simulate`
 /// flies the ball from `plan.ball_start` under `req.params`, and reads of the plan only its
 /// commanded motion and its planned impact (time and ball position, for the contact horizon
 /// and the errors Δt_i, Δp_i, Δt_d, which are therefore planned-from-belief minus truth).
