@@ -1,27 +1,17 @@
 //! Flights split at the kinks of f: the same as ball-dynamics without sidespin, accurate
 //! and smooth in the initial state with it.
 
+mod common;
+
 use aero_solve::flight::propagate;
 use ball_dynamics::{BallState, FlightOptions, Parameters};
+use common::kinky;
 use nalgebra::Vector3;
 
 fn tight() -> FlightOptions {
     FlightOptions {
         integrator: rk45::Options::with_tolerances(1e-13, 1e-15),
     }
-}
-
-/// A 0.93 s return with strong sidespin whose d = v_x ω_y − v_y ω_x changes sign twice
-/// (found by the solver's random tests, where the unsplit flight stalled it at 1.3e-9 m).
-fn kinky() -> (BallState, f64) {
-    (
-        BallState::new(
-            Vector3::new(0.20987228879676362, 0.5837163040322293, 0.5216743352583497),
-            Vector3::new(1.708157715624547, 1.0301169059917052, 4.276772009508107),
-            Vector3::new(142.95186461398274, 81.62892646474046, 28.80414444084053),
-        ),
-        0.9342153198848284,
-    )
 }
 
 #[test]

@@ -2,9 +2,12 @@
 //! `BackwardOptions::watch`): where they are reported, the flight is at the watched level,
 //! in the watched direction, and in the state an independent flight to that instant gives.
 
+mod common;
+
 use aero_solve::flight::{Crossings, Watch, propagate, propagate_watched};
 use aero_solve::{BackwardOptions, BackwardRequest, Error, backward};
 use ball_dynamics::{BallState, FlightOptions, Parameters, StopReason, Stops};
+use common::kinky;
 use nalgebra::Vector3;
 use rk45::Direction;
 
@@ -23,18 +26,6 @@ fn plain() -> (BallState, f64) {
             Vector3::new(-9.0, -100.0, 0.0),
         ),
         0.6,
-    )
-}
-
-/// The 0.93 s return with sidespin of tests/flight.rs, whose flight is split at two kinks.
-fn kinky() -> (BallState, f64) {
-    (
-        BallState::new(
-            Vector3::new(0.20987228879676362, 0.5837163040322293, 0.5216743352583497),
-            Vector3::new(1.708157715624547, 1.0301169059917052, 4.276772009508107),
-            Vector3::new(142.95186461398274, 81.62892646474046, 28.80414444084053),
-        ),
-        0.9342153198848284,
     )
 }
 

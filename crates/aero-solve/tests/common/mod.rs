@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use aero_solve::BackwardRequest;
+use ball_dynamics::BallState;
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence, RngAlgorithm, RngSeed, TestRunner};
@@ -93,4 +94,18 @@ pub fn request() -> impl Strategy<Value = BackwardRequest> {
             target: Vector3::new(tx, ty, 0.02),
             flight_time: t,
         })
+}
+
+/// A 0.93 s return with strong sidespin whose d = v_x ω_y − v_y ω_x changes sign twice
+/// (found by the solver's random tests, where the unsplit flight stalled it at 1.3e-9 m):
+/// the start state and the flight time.
+pub fn kinky() -> (BallState, f64) {
+    (
+        BallState::new(
+            Vector3::new(0.20987228879676362, 0.5837163040322293, 0.5216743352583497),
+            Vector3::new(1.708157715624547, 1.0301169059917052, 4.276772009508107),
+            Vector3::new(142.95186461398274, 81.62892646474046, 28.80414444084053),
+        ),
+        0.9342153198848284,
+    )
 }
