@@ -277,13 +277,17 @@ fn solve_velocity(
             }
         }
         rhs += b;
-        // Pseudo-inverse of the symmetric 3×3 (rank-deficient for a planar arm).
+        // Pseudo-inverse of the symmetric 3×3 (rank-deficient for a planar arm, or at a
+        // singularity). Directions whose eigenvalue is below 1e-8 of the largest (a singular
+        // value of J_v below 1e-4 of the largest) are dropped: producing 1 m/s along them
+        // would take 10⁴ times the joint rates of the best direction, beyond any arm's
+        // velocity limits, and the residual left says so (Singular).
         let eig = SymmetricEigen::new(m);
         let emax = eig.eigenvalues.amax();
         let mut lam = Vector3::zeros();
         for k in 0..3 {
             let ev = eig.eigenvalues[k];
-            if ev > 1e-12 * emax && ev > 0.0 {
+            if ev > 1e-8 * emax && ev > 0.0 {
                 let u: Vector3<f64> = eig.eigenvectors.column(k).into();
                 lam += u * (u.dot(&rhs) / ev);
             }

@@ -321,6 +321,9 @@ impl JointStroke {
         for i in 0..n {
             tf = tf.max(2.0 * impact.qd[i].abs() / acceleration_limits[i]);
         }
+        // 1e-12 longer than the bound, so the joint that sets it stays inside its limit after
+        // rounding (|q̈(0)| = 2|q̇ᵢ|/t_f would otherwise land an ulp over it).
+        tf *= 1.0 + 1e-12;
         let mut stroke = [Cubic::default(); MAX_JOINTS];
         let mut follow = [Cubic::default(); MAX_JOINTS];
         let (mut sc, mut fc) = (0.0, 0.0);
