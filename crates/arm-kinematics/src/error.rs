@@ -94,7 +94,9 @@ pub enum LoadError {
         line: u32,
     },
     /// An attribute is not a number or a vector of three numbers, or is not finite.
-    #[error("URDF: joint {joint:?} at line {line}: attribute {attribute} = {value:?} is not {expected}")]
+    #[error(
+        "URDF: joint {joint:?} at line {line}: attribute {attribute} = {value:?} is not {expected}"
+    )]
     BadNumber {
         /// The joint.
         joint: String,
@@ -109,7 +111,9 @@ pub enum LoadError {
     },
     /// A joint type this crate does not model (`floating`, `planar`, or unknown), or a
     /// `<mimic>` joint (its motion is tied to another joint's).
-    #[error("URDF: joint {joint:?} at line {line} has unsupported type {kind:?} (revolute, continuous, prismatic and fixed are supported)")]
+    #[error(
+        "URDF: joint {joint:?} at line {line} has unsupported type {kind:?} (revolute, continuous, prismatic and fixed are supported)"
+    )]
     UnsupportedJoint {
         /// The joint.
         joint: String,
@@ -196,7 +200,9 @@ pub enum ArmError {
     },
     /// No configuration within the joint limits puts the paddle at the target: the closest
     /// any start came.
-    #[error("unreachable: the paddle comes no closer than {distance:.6} m to the impact position (normal off by {normal_angle:.6} rad)")]
+    #[error(
+        "unreachable: the paddle comes no closer than {distance:.6} m to the impact position (normal off by {normal_angle:.6} rad)"
+    )]
     Unreachable {
         /// Closest distance from the paddle centre to the target (m).
         distance: f64,
@@ -205,7 +211,9 @@ pub enum ArmError {
     },
     /// The pose is reached but the contact-point velocity is not in the range of the
     /// arm's Jacobian there.
-    #[error("singular: the arm cannot produce the impact velocity there (manipulability {manipulability:.3e}, velocity residual {velocity_residual:.3e} m/s)")]
+    #[error(
+        "singular: the arm cannot produce the impact velocity there (manipulability {manipulability:.3e}, velocity residual {velocity_residual:.3e} m/s)"
+    )]
     Singular {
         /// √det(J_v J_vᵀ) of the contact point's linear Jacobian (m³/rad³ for an all-revolute arm).
         manipulability: f64,

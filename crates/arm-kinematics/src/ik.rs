@@ -14,8 +14,8 @@
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, Vector3, Vector6};
 
-use crate::chain::{Chain, JointKind, JointState, JointVec, MAX_JOINTS};
 use crate::chain::linear_manipulability;
+use crate::chain::{Chain, JointKind, JointState, JointVec, MAX_JOINTS};
 use crate::error::ArmError;
 use crate::stroke::{JointStroke, check_acceleration_limits, hermite_cost};
 
@@ -175,6 +175,7 @@ fn solve_pose(
     tolerance: f64,
     limits: bool,
 ) -> PoseResult {
+    let dof = chain.dof();
     let mut q = *q0;
     if limits {
         clamp_to_limits(chain, &mut q);
@@ -188,18 +189,25 @@ fn solve_pose(
         if e <= stop {
             break;
         }
-        // Give up on a start that is far away after half the budget.
-        if it == max_iterations / 2 && e > 1e-4 {
+        // Give up on a start that is still far away (3 cm / 0.03 rad) after 12 iterations,
+        // or not yet close (1 mm) after half the budget: converging starts are well inside
+        // both by then (Levenberg–Marquardt from within the basin converges in a few
+        // iterations; starts that wander rarely come back).
+        if (it == 12 && e > 1e-3) || (it == max_iterations / 2 && e > 1e-6) {
             break;
         }
         let mu = (lambda * e).max(1e-20);
-        let a: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * mu;
+        let jn = j.columns(0, dof);
+        let a: Matrix6<f64> = jn * jn.transpose() + Matrix6::identity() * mu;
         let Some(ch) = a.cholesky() else {
             lambda *= 10.0;
             continue;
         };
         let y = ch.solve(&r);
-        let mut delta: SVector<f64, MAX_JOINTS> = -(j.transpose() * y);
+        let mut delta = SVector::<f64, MAX_JOINTS>::zeros();
+        for i in 0..dof {
+            delta[i] = -j.column(i).dot(&y);
+        }
         // A bounded step (0.5 rad or 0.5 m in the largest joint): the linearisation is
         // not trusted further.
         let m = delta.amax();
@@ -207,7 +215,7 @@ fn solve_pose(
             delta *= 0.5 / m;
         }
         let mut qn = q;
-        for i in 0..chain.dof() {
+        for i in 0..dof {
             qn[i] += delta[i];
         }
         if limits {
@@ -340,6 +348,21 @@ fn check_target(t: &ImpactTarget) -> Result<Checked, ArmError> {
             return Err(ArmError::bad(f, "entry is not finite", bad));
         }
     }
+    // Caps: an arm's paddle is within metres of its base and moves at metres per second.
+    if t.position.amax() > 1e3 {
+        return Err(ArmError::bad(
+            "target.position",
+            "is beyond 1 km",
+            t.position.amax(),
+        ));
+    }
+    if t.velocity.amax() > 1e3 {
+        return Err(ArmError::bad(
+            "target.velocity",
+            "is beyond 1 km/s",
+            t.velocity.amax(),
+        ));
+    }
     let nn = t.normal.norm();
     if nn < 1e-9 {
         return Err(ArmError::bad("target.normal", "is zero", nn));
@@ -349,7 +372,11 @@ fn check_target(t: &ImpactTarget) -> Result<Checked, ArmError> {
 
 fn check_options(o: &IkOptions) -> Result<(), ArmError> {
     if o.starts > MAX_STARTS {
-        return Err(ArmError::bad("starts", "is more than the cap", o.starts as f64));
+        return Err(ArmError::bad(
+            "starts",
+            "is more than the cap",
+            o.starts as f64,
+        ));
     }
     if o.max_iterations == 0 || o.max_iterations > MAX_ITERATIONS {
         return Err(ArmError::bad(
@@ -433,7 +460,15 @@ impl Search<'_> {
     fn try_start(&mut self, q0: &[f64; MAX_JOINTS]) {
         let chain = self.chain;
         let tol = self.opts.tolerance;
-        let pr = solve_pose(chain, &self.p, &self.n, q0, self.opts.max_iterations, tol, true);
+        let pr = solve_pose(
+            chain,
+            &self.p,
+            &self.n,
+            q0,
+            self.opts.max_iterations,
+            tol,
+            true,
+        );
         if pr.position + pr.angle < self.closest.0 + self.closest.1 {
             self.closest = (pr.position, pr.angle, pr.q);
         }

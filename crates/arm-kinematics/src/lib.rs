@@ -46,12 +46,11 @@ mod track;
 mod urdf;
 
 pub use chain::{
-    Chain, Frame, Jacobian, JacobianPoint, Joint, JointKind, JointState, JointVec, MAX_JOINTS,
-    Pose,
+    Chain, Frame, Jacobian, JacobianPoint, Joint, JointKind, JointState, JointVec, MAX_JOINTS, Pose,
 };
 pub use error::{ArmError, LoadError, MAX_NAME_LEN, Name};
 pub use ik::{
-    ImpactCost, ImpactSolution, ImpactTarget, IkOptions, MAX_ITERATIONS, MAX_STARTS,
+    IkOptions, ImpactCost, ImpactSolution, ImpactTarget, MAX_ITERATIONS, MAX_STARTS,
     impact_residuals, solve_impact, solve_impact_near,
 };
 pub use robot::Robot;

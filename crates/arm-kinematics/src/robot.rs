@@ -3,7 +3,9 @@
 
 use crate::chain::{Chain, JointState, JointVec};
 use crate::error::ArmError;
-use crate::ik::{ImpactCost, ImpactSolution, ImpactTarget, IkOptions, solve_impact, solve_impact_near};
+use crate::ik::{
+    IkOptions, ImpactCost, ImpactSolution, ImpactTarget, solve_impact, solve_impact_near,
+};
 use crate::stroke::{JointStroke, check_acceleration_limits, cost_weights};
 use crate::track::{PaddleReference, TrackOptions, TrackReport, track};
 

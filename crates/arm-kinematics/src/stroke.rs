@@ -346,7 +346,13 @@ impl JointStroke {
             fc += weights[i] * follow[i].acceleration_cost(tf);
         }
         let mut margins = Margins::infinite();
-        cubic_margins(chain, acceleration_limits, &stroke, impact_time, &mut margins);
+        cubic_margins(
+            chain,
+            acceleration_limits,
+            &stroke,
+            impact_time,
+            &mut margins,
+        );
         if tf > 0.0 {
             cubic_margins(chain, acceleration_limits, &follow, tf, &mut margins);
         }

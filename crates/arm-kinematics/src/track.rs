@@ -132,12 +132,20 @@ where
     let rest = chain.check_positions(rest.as_slice())?;
     let mut q = chain.check_positions(q0.as_slice())?;
     if !(t0.is_finite() && t1.is_finite() && t1 >= t0) {
-        return Err(ArmError::bad("t1", "is not a finite time at or after t0", t1));
+        return Err(ArmError::bad(
+            "t1",
+            "is not a finite time at or after t0",
+            t1,
+        ));
     }
     let dt = 1.0 / opts.rate;
     let span = (t1 - t0) / dt;
     if span > MAX_TICKS as f64 {
-        return Err(ArmError::bad("t1 - t0", "needs more ticks than the cap", span));
+        return Err(ArmError::bad(
+            "t1 - t0",
+            "needs more ticks than the cap",
+            span,
+        ));
     }
     let ticks = span.floor() as usize + 1;
     let n = chain.dof();
@@ -200,15 +208,18 @@ where
             vnow += jac.fixed_view::<3, 1>(0, i) * qd[i];
         }
         if k > 0 {
-            report.max_velocity_error =
-                report.max_velocity_error.max((vnow - r.velocity).norm());
+            report.max_velocity_error = report.max_velocity_error.max((vnow - r.velocity).norm());
         }
         report.max_position_error = report.max_position_error.max(perr.norm());
         report.max_normal_error = report.max_normal_error.max(nerr);
         report.final_position_error = perr.norm();
         let a: Matrix5<f64> = jt * jt.transpose() + Matrix5::identity() * lam2;
         let Some(ch) = a.cholesky() else {
-            return Err(ArmError::bad("damping", "leaves the task matrix singular", opts.damping));
+            return Err(ArmError::bad(
+                "damping",
+                "leaves the task matrix singular",
+                opts.damping,
+            ));
         };
         let jinv = |x: &Vector5<f64>| -> SVector<f64, MAX_JOINTS> { jt.transpose() * ch.solve(x) };
         let mut qd0 = SVector::<f64, MAX_JOINTS>::zeros();

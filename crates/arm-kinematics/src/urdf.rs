@@ -206,10 +206,7 @@ impl Chain {
             link = joints[ji].parent;
         }
         path.reverse();
-        let moving = path
-            .iter()
-            .filter(|&&i| joints[i].kind != "fixed")
-            .count();
+        let moving = path.iter().filter(|&&i| joints[i].kind != "fixed").count();
         if moving > MAX_JOINTS {
             return Err(LoadError::TooManyJoints {
                 count: moving,
@@ -315,7 +312,9 @@ fn parse_joint<'a>(
         line,
     };
     let kind = node.attribute("type").ok_or(missing("type"))?;
-    if !matches!(kind, "revolute" | "continuous" | "prismatic" | "fixed") || child(node, "mimic").is_some() {
+    if !matches!(kind, "revolute" | "continuous" | "prismatic" | "fixed")
+        || child(node, "mimic").is_some()
+    {
         let kind = if child(node, "mimic").is_some() {
             "mimic"
         } else {
@@ -334,20 +333,23 @@ fn parse_joint<'a>(
     };
     let parent = link_attr("parent", "parent link")?;
     let child_link = link_attr("child", "child link")?;
-    let number = |el: roxmltree::Node, attr: &str, label: &'static str| -> Result<Option<f64>, LoadError> {
-        match el.attribute(attr) {
-            None => Ok(None),
-            Some(s) => parse_f64(s).map(Some).ok_or_else(|| LoadError::BadNumber {
-                joint: name.to_string(),
-                attribute: label,
-                value: s.to_string(),
-                expected: "a finite number",
-                line: line_of(doc, el),
-            }),
-        }
-    };
-    let vec3 = |el: roxmltree::Node, attr: &str, label: &'static str, default: Vector3<f64>| {
-        match el.attribute(attr) {
+    let number =
+        |el: roxmltree::Node, attr: &str, label: &'static str| -> Result<Option<f64>, LoadError> {
+            match el.attribute(attr) {
+                None => Ok(None),
+                Some(s) => parse_f64(s).map(Some).ok_or_else(|| LoadError::BadNumber {
+                    joint: name.to_string(),
+                    attribute: label,
+                    value: s.to_string(),
+                    expected: "a finite number",
+                    line: line_of(doc, el),
+                }),
+            }
+        };
+    let vec3 =
+        |el: roxmltree::Node, attr: &str, label: &'static str, default: Vector3<f64>| match el
+            .attribute(attr)
+        {
             None => Ok(default),
             Some(s) => parse_vec3(s).ok_or_else(|| LoadError::BadNumber {
                 joint: name.to_string(),
@@ -356,8 +358,7 @@ fn parse_joint<'a>(
                 expected: "three finite numbers",
                 line: line_of(doc, el),
             }),
-        }
-    };
+        };
     let mut origin = Frame::IDENTITY;
     if let Some(o) = child(node, "origin") {
         let xyz = vec3(o, "xyz", "origin xyz", Vector3::zeros())?;

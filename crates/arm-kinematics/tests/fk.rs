@@ -133,7 +133,11 @@ fn panda_matches_an_independent_dh_product() {
         let pose = c.fk(q.as_slice()).unwrap();
         // Two products of 8 rotations of unit size: ~8 × 2 ulps per entry, and the
         // URDF writes cos(±π/2) as exactly 0 where the DH product has 6e-17.
-        assert!((pose.tip.r - r).norm() < 1e-14, "{}", (pose.tip.r - r).norm());
+        assert!(
+            (pose.tip.r - r).norm() < 1e-14,
+            "{}",
+            (pose.tip.r - r).norm()
+        );
         assert!((pose.tip.p - p).norm() < 1e-14);
         let paddle = p + r * Vector3::from(PANDA_PADDLE);
         assert!((pose.paddle_position - paddle).norm() < 1e-14);
@@ -155,7 +159,11 @@ fn panda_at_zero_is_the_published_home_geometry() {
 #[test]
 fn jacobians_match_central_differences() {
     let mut rng = Rng(4);
-    for (chain, _) in [(planar(), "planar"), (gantry(), "gantry"), (panda(), "panda")] {
+    for (chain, _) in [
+        (planar(), "planar"),
+        (gantry(), "gantry"),
+        (panda(), "panda"),
+    ] {
         for _ in 0..200 {
             let q = rng.config(&chain, 0.01);
             for point in [JacobianPoint::Tip, JacobianPoint::Paddle] {

@@ -117,12 +117,16 @@ fn stroke_cost_chooses_a_checked_stroke_that_meets_the_impact() {
     // The reported cost is the stroke's ∫|q̈|².
     assert!((s.cost - stroke.stroke_cost).abs() <= 1e-9 * s.cost);
     // Starting again from that solution can only find the same cost or less.
-    let again = robot.impact(&t, ti, Some(&s.state.q), &IkOptions::default()).unwrap();
+    let again = robot
+        .impact(&t, ti, Some(&s.state.q), &IkOptions::default())
+        .unwrap();
     assert!(again.cost <= s.cost * (1.0 + 1e-12));
     // From a neighbouring solution alone: a target 1 cm away.
     let mut t2 = t;
     t2.position.x += 0.01;
-    let near = robot.impact_near(&t2, ti, &s.state.q, &IkOptions::default()).unwrap();
+    let near = robot
+        .impact_near(&t2, ti, &s.state.q, &IkOptions::default())
+        .unwrap();
     let (p, n, v) = impact_residuals(c, &t2, &near.state).unwrap();
     assert!(p <= 1e-10 && n <= 1e-10 && v <= 1e-10);
 }
@@ -135,9 +139,19 @@ fn far_targets_are_unreachable_with_the_closest_distance() {
         normal: Vector3::x(),
         velocity: Vector3::zeros(),
     };
-    match solve_impact(&c, &t, &rest_cost(&c), &c.mid_range(), None, &IkOptions::default()) {
+    match solve_impact(
+        &c,
+        &t,
+        &rest_cost(&c),
+        &c.mid_range(),
+        None,
+        &IkOptions::default(),
+    ) {
         // Stretched along x: the paddle reaches 0.4 + 0.3 + 0.2 + 0.05 = 0.95 m.
-        Err(ArmError::Unreachable { distance, normal_angle }) => {
+        Err(ArmError::Unreachable {
+            distance,
+            normal_angle,
+        }) => {
             assert!((distance - 1.05).abs() < 1e-6, "{distance}");
             assert!(normal_angle < 1e-6);
         }
@@ -166,12 +180,22 @@ fn targets_beyond_a_joint_limit_name_the_joint_and_the_excess() {
     let free = planar();
     let q = JointVec::from_slice(&[0.3, 1.0, -0.5]).unwrap();
     let t = target_of(&free, &q, &JointVec::zeros(3));
-    match solve_impact(&tight, &t, &rest_cost(&tight), &tight.mid_range(), None, &IkOptions::default()) {
+    match solve_impact(
+        &tight,
+        &t,
+        &rest_cost(&tight),
+        &tight.mid_range(),
+        None,
+        &IkOptions::default(),
+    ) {
         Err(ArmError::JointLimit { joint, excess }) => {
             assert_eq!(joint.as_str(), "j2");
             assert!((excess - 0.8).abs() < 1e-8, "{excess}");
             let msg = ArmError::JointLimit { joint, excess }.to_string();
-            assert!(msg.starts_with("joint j2: position limit exceeded by 0.8"), "{msg}");
+            assert!(
+                msg.starts_with("joint j2: position limit exceeded by 0.8"),
+                "{msg}"
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -183,10 +207,20 @@ fn too_fast_a_target_names_a_velocity_limit() {
     let q = JointVec::from_slice(&[0.3, 1.0, -0.5]).unwrap();
     let mut t = target_of(&c, &q, &JointVec::zeros(3));
     t.velocity = Vector3::new(0.0, 50.0, 0.0);
-    match solve_impact(&c, &t, &rest_cost(&c), &c.mid_range(), None, &IkOptions::default()) {
+    match solve_impact(
+        &c,
+        &t,
+        &rest_cost(&c),
+        &c.mid_range(),
+        None,
+        &IkOptions::default(),
+    ) {
         Err(e @ ArmError::VelocityLimit { joint, excess }) => {
             assert!(excess > 0.0);
-            assert!(e.to_string().starts_with(&format!("joint {joint}: velocity limit exceeded by")));
+            assert!(
+                e.to_string()
+                    .starts_with(&format!("joint {joint}: velocity limit exceeded by"))
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -200,13 +234,23 @@ fn a_velocity_outside_the_jacobians_range_is_singular() {
     let q = JointVec::from_slice(&[0.3, 0.0, 0.0]).unwrap();
     let mut t = target_of(&c, &q, &JointVec::zeros(3));
     t.velocity = Vector3::new(0.3f64.cos(), 0.3f64.sin(), 0.0);
-    match solve_impact(&c, &t, &rest_cost(&c), &c.mid_range(), None, &IkOptions::default()) {
+    match solve_impact(
+        &c,
+        &t,
+        &rest_cost(&c),
+        &c.mid_range(),
+        None,
+        &IkOptions::default(),
+    ) {
         Err(ArmError::Singular {
             manipulability,
             velocity_residual,
         }) => {
             assert!(manipulability < 1e-6);
-            assert!((velocity_residual - 1.0).abs() < 1e-3, "{velocity_residual}");
+            assert!(
+                (velocity_residual - 1.0).abs() < 1e-3,
+                "{velocity_residual}"
+            );
         }
         other => panic!("{other:?}"),
     }
@@ -223,24 +267,36 @@ fn bad_targets_and_options_are_typed_errors() {
     t.position.x = f64::NAN;
     assert!(matches!(
         solve_impact(&c, &t, &cost, &rest, None, &o),
-        Err(ArmError::BadInput { field: "target.position", .. })
+        Err(ArmError::BadInput {
+            field: "target.position",
+            ..
+        })
     ));
     let mut t = good;
     t.normal = Vector3::zeros();
     assert!(matches!(
         solve_impact(&c, &t, &cost, &rest, None, &o),
-        Err(ArmError::BadInput { field: "target.normal", .. })
+        Err(ArmError::BadInput {
+            field: "target.normal",
+            ..
+        })
     ));
     let mut big = o;
     big.starts = 1_000_000;
     assert!(matches!(
         solve_impact(&c, &good, &cost, &rest, None, &big),
-        Err(ArmError::BadInput { field: "starts", .. })
+        Err(ArmError::BadInput {
+            field: "starts",
+            ..
+        })
     ));
     let short = JointVec::from_slice(&[0.0, 0.0]).unwrap();
     assert!(matches!(
         solve_impact(&c, &good, &cost, &rest, Some(&short), &o),
-        Err(ArmError::BadInput { field: "previous", .. })
+        Err(ArmError::BadInput {
+            field: "previous",
+            ..
+        })
     ));
     assert!(matches!(
         solve_impact_near(&c, &good, &cost, &short, &o),

@@ -153,7 +153,10 @@ fn limit_violations_name_the_joint() {
             assert_eq!(joint.as_str(), "panda_joint4");
             let expect = -0.25 + 2.0 * (2.0 * 2.0 / 12.5) / 3.0 + 0.0698;
             assert!((excess - expect).abs() < 1e-9, "{excess} {expect}");
-            assert!(e.to_string().starts_with("joint panda_joint4: position limit exceeded by"));
+            assert!(
+                e.to_string()
+                    .starts_with("joint panda_joint4: position limit exceeded by")
+            );
         }
         other => panic!("{other:?}"),
     }

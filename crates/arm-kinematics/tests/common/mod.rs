@@ -108,7 +108,11 @@ impl Rng {
 /// The rotation vector of a rotation by a small angle θ: vee((R − Rᵀ)/2) = sin θ k, within
 /// θ³/6 of θ k (the acos of the trace would lose ε/θ).
 pub fn small_rotation(r: &Matrix3<f64>) -> Vector3<f64> {
-    0.5 * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)])
+    0.5 * Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    )
 }
 
 /// Central-difference Jacobian (step h): linear rows of the point, angular rows from the
