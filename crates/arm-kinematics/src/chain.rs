@@ -103,8 +103,11 @@ pub enum JointKind {
 pub struct Joint {
     pub(crate) name: Name,
     pub(crate) kind: JointKind,
-    /// Rotation of the joint frame (before its motion) relative to the previous moving
-    /// joint's frame after its motion; fixed joints between them are folded in.
+    /// The joint frame before its motion relative to the previous moving joint's frame
+    /// after its motion, fixed joints between them folded in — both frames *aligned*: turned
+    /// so that their z axis is their joint's axis (see `urdf::align`), so that every joint
+    /// moves about or along its local z and forward kinematics multiplies by R_z(q) (12
+    /// products) instead of a general axis rotation.
     pub(crate) origin_r: Matrix3<f64>,
     pub(crate) origin_p: Vector3<f64>,
     /// Unit axis in the joint frame.
@@ -337,15 +340,20 @@ impl Chain {
         let mut f = self.base;
         for (i, j) in self.joints().iter().enumerate() {
             // The joint frame before its motion.
+            // The joint frame before its motion (aligned: its z is the joint axis).
             let p = f.p + f.r * j.origin_p;
             let r = f.r * j.origin_r;
-            let a = r * j.axis;
+            let a: Vector3<f64> = r.column(2).into();
             axes.axis[i] = a;
             axes.origin[i] = p;
             match j.kind {
                 JointKind::Revolute | JointKind::Continuous => {
+                    // r · R_z(q): columns (c x + s y, −s x + c y, z).
+                    let (sn, cs) = q[i].sin_cos();
+                    let x: Vector3<f64> = r.column(0).into();
+                    let y: Vector3<f64> = r.column(1).into();
                     f = Frame {
-                        r: r * axis_rotation(&j.axis, q[i]),
+                        r: Matrix3::from_columns(&[x * cs + y * sn, y * cs - x * sn, a]),
                         p,
                     };
                 }

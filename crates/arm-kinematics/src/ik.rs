@@ -67,8 +67,8 @@ pub enum ImpactCost {
 /// Options of the IK search.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IkOptions {
-    /// Seeded uniform starts within the limits, besides the previous solution and the rest
-    /// posture (default 32; at most [`MAX_STARTS`]).
+    /// Seeded starts besides the previous solution and the rest posture (default 32; at
+    /// most [`MAX_STARTS`]; see [`solve_impact`] for how they are drawn).
     pub starts: usize,
     /// Seed of the starts' SplitMix64 stream (default 0): the search is deterministic.
     pub seed: u64,
@@ -634,8 +634,9 @@ impl Search<'_> {
 }
 
 /// The impact configuration of least `cost` over the starts: `previous` (if any, clamped
-/// into the limits), `rest`, and `opts.starts` seeded uniform draws within the limits
-/// (continuous joints in [−π, π)). Fails with the nearest miss: [`ArmError::VelocityLimit`] /
+/// into the limits), `rest`, and `opts.starts` seeded draws — alternately uniform within the
+/// limits (continuous joints in [−π, π)) and uniform within ±0.6 rad (or m) of the cost's
+/// reference posture (the stroke's start, or the rest posture). Fails with the nearest miss: [`ArmError::VelocityLimit`] /
 /// [`ArmError::JointLimit`] / [`ArmError::AccelerationLimit`] naming the joint,
 /// [`ArmError::Singular`] with the manipulability, [`ArmError::Unreachable`] with the closest
 /// distance. Never allocates.
@@ -654,12 +655,22 @@ pub fn solve_impact(
         s.try_start(p.raw());
     }
     s.try_start(rest.raw());
+    // Half the starts are uniform over the joint ranges (the whole configuration space),
+    // half uniform within ±NEAR of the cost's reference posture (the start state for a
+    // stroke, else the rest posture), where the cheap solutions are.
+    const NEAR: f64 = 0.6;
+    let reference = match cost {
+        ImpactCost::Stroke { start, .. } => start.q,
+        ImpactCost::Rest { rest, .. } => *rest,
+    };
     let mut rng = SplitMix64(opts.seed);
-    for _ in 0..opts.starts {
+    for k in 0..opts.starts {
         let mut q = [0.0; MAX_JOINTS];
         for (i, j) in chain.joints().iter().enumerate() {
             let u = rng.next_f64();
-            q[i] = if j.kind == JointKind::Continuous {
+            q[i] = if k % 2 == 1 {
+                (reference[i] + NEAR * (2.0 * u - 1.0)).clamp(j.lower, j.upper)
+            } else if j.kind == JointKind::Continuous {
                 core::f64::consts::PI * (2.0 * u - 1.0)
             } else {
                 j.lower + u * (j.upper - j.lower)

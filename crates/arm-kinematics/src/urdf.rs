@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::chain::{Chain, Frame, Joint, JointKind, MAX_JOINTS, axis_rotation, checked_rotation};
 use crate::error::{LoadError, MAX_NAME_LEN, Name};
@@ -277,6 +277,7 @@ impl Chain {
             };
             n += 1;
         }
+        let tip_fixed = align(&mut out[..n], acc);
         let base = Frame {
             r: base_r,
             p: spec.base_position,
@@ -285,12 +286,39 @@ impl Chain {
             n,
             joints: out,
             base,
-            tip_fixed: acc,
+            tip_fixed,
             paddle_centre: spec.paddle_centre,
             paddle_normal: spec.paddle_normal / nn,
             base_link: spec.base_link.clone(),
             tip_link: spec.tip_link.clone(),
         })
+    }
+}
+
+/// A rotation taking +z to the unit vector `a`.
+fn z_to(a: &Vector3<f64>) -> Matrix3<f64> {
+    match Rotation3::rotation_between(&Vector3::z(), a) {
+        Some(r) => *r.matrix(),
+        // a = −z: a half turn about x.
+        None => Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
+    }
+}
+
+/// Re-expresses the joints' origins between *aligned* frames: joint i's frame turned by
+/// P_i, with P_i e_z = axis_i, so that its motion is R_z(q) (or a slide along z):
+/// P R_z(q) Pᵀ = R(axis, q). The origins become O'_i = P_{i−1}ᵀ O_i P_i, and the tip
+/// transform P_nᵀ T. Returns the tip transform.
+fn align(joints: &mut [Joint], tip: Frame) -> Frame {
+    let mut prev = Matrix3::identity();
+    for j in joints.iter_mut() {
+        let p = z_to(&j.axis);
+        j.origin_r = prev.transpose() * j.origin_r * p;
+        j.origin_p = prev.transpose() * j.origin_p;
+        prev = p;
+    }
+    Frame {
+        r: prev.transpose() * tip.r,
+        p: prev.transpose() * tip.p,
     }
 }
 

@@ -98,6 +98,11 @@ fn stroke_cost_chooses_a_checked_stroke_that_meets_the_impact() {
     let t = target_of(c, &q, &qd);
     let ti = 0.6;
     let s = robot.impact(&t, ti, None, &IkOptions::default()).unwrap();
+    eprintln!(
+        "starts: {} reached the pose, {} feasible of 33",
+        s.converged_starts, s.feasible_starts
+    );
+    assert!(s.feasible_starts >= 1 && s.converged_starts <= 33);
     let (p, n, v) = impact_residuals(c, &t, &s.state).unwrap();
     assert!(p <= 1e-10 && n <= 1e-10 && v <= 1e-10, "{p:e} {n:e} {v:e}");
     let stroke = s.stroke.expect("a stroke cost gives the stroke");
