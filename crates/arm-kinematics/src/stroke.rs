@@ -368,6 +368,42 @@ impl JointStroke {
         })
     }
 
+    /// The lowest height (world z) of the paddle centre over the whole motion, and when,
+    /// sampled every `step` seconds with both ends included (forward kinematics has no
+    /// closed-form extremum; with paddle speeds v ≤ 10 m/s and step 1 ms the sampled
+    /// minimum is at most ~v² step² /(8 r) above the true one for a path of curvature
+    /// radius r). The caller compares it with its own floor (a table top). At most 10⁶
+    /// samples.
+    pub fn min_paddle_height(&self, chain: &Chain, step: f64) -> Result<(f64, f64), ArmError> {
+        if chain.dof() != self.n {
+            return Err(ArmError::bad(
+                "chain",
+                "dof differs from the stroke's",
+                chain.dof() as f64,
+            ));
+        }
+        let end = self.end_time();
+        if !(step.is_finite() && step > 0.0) || end / step > 1e6 {
+            return Err(ArmError::bad(
+                "step",
+                "is not positive, or needs more than 10^6 samples",
+                step,
+            ));
+        }
+        let count = (end / step).ceil() as usize;
+        let mut axes = Chain::new_axes();
+        let mut best = (f64::INFINITY, 0.0);
+        for k in 0..=count {
+            let t = (k as f64 * step).min(end);
+            let (q, _, _) = self.sample(t);
+            let z = chain.pose_raw(q.raw(), &mut axes).paddle_position.z;
+            if z < best.0 {
+                best = (z, t);
+            }
+        }
+        Ok(best)
+    }
+
     /// Time at which every joint is at rest (s).
     pub fn end_time(&self) -> f64 {
         self.impact_time + self.follow_duration

@@ -132,6 +132,14 @@ fn the_follow_through_stops_within_the_limits_and_the_margins_are_the_sampled_on
         assert!(samp - closed < 1e-6, "{closed} {samp}");
     }
     assert!(s.stroke_cost > 0.0 && s.follow_cost > 0.0);
+    // The lowest paddle height over the motion: sampled at 1 ms, no lower than at 0.1 ms
+    // by more than the sampling error, and attained at a sample.
+    let (z1, t1) = s.min_paddle_height(&c, 1e-3).unwrap();
+    let (z2, _) = s.min_paddle_height(&c, 1e-4).unwrap();
+    assert!(z2 <= z1 + 1e-15 && z1 - z2 < 1e-5, "{z1} {z2}");
+    let (q, _, _) = s.sample(t1);
+    assert_eq!(c.fk(q.as_slice()).unwrap().paddle_position.z, z1);
+    assert!(s.min_paddle_height(&c, 0.0).is_err());
 }
 
 #[test]
