@@ -165,6 +165,16 @@ fn residual(
     (Vector6::new(dp.x, dp.y, dp.z, dn.x, dn.y, dn.z), j6)
 }
 
+/// J Jᵀ over the chain's `dof` columns (fixed-size outer products: no allocation).
+fn gram(j: &SMatrix<f64, 6, MAX_JOINTS>, dof: usize) -> Matrix6<f64> {
+    let mut a = Matrix6::zeros();
+    for i in 0..dof {
+        let c = j.fixed_view::<6, 1>(0, i);
+        a += c * c.transpose();
+    }
+    a
+}
+
 /// Levenberg–Marquardt on the pose from `q0`, projected onto the limits if `limits`.
 fn solve_pose(
     chain: &Chain,
@@ -181,6 +191,7 @@ fn solve_pose(
         clamp_to_limits(chain, &mut q);
     }
     let (mut r, mut j) = residual(chain, &q, p_star, n_star);
+    let mut jjt = gram(&j, dof);
     let mut e = r.norm_squared();
     let mut lambda = 1e-2;
     // Stop when the residual is far below the acceptance tolerance.
@@ -197,8 +208,7 @@ fn solve_pose(
             break;
         }
         let mu = (lambda * e).max(1e-20);
-        let jn = j.columns(0, dof);
-        let a: Matrix6<f64> = jn * jn.transpose() + Matrix6::identity() * mu;
+        let a: Matrix6<f64> = jjt + Matrix6::identity() * mu;
         let Some(ch) = a.cholesky() else {
             lambda *= 10.0;
             continue;
@@ -227,6 +237,7 @@ fn solve_pose(
             q = qn;
             r = rn;
             j = jn;
+            jjt = gram(&j, dof);
             e = en;
             lambda = (lambda / 3.0).max(1e-9);
         } else {
