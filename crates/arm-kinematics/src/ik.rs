@@ -10,7 +10,10 @@
 //! rest posture and seeded uniform draws within the limits) sample the free parameters. For
 //! each converged pose the joint velocity is the minimiser of the cost's velocity part
 //! subject to J_v q̇ = v* (a 3×3 KKT system) and to the velocity limits (joints that exceed
-//! theirs are held at the limit and the rest solved again). The candidate of least cost wins.
+//! theirs are held at the limit and the rest solved again). The candidate of least cost wins,
+//! and a few descent steps over the pose's solution set (the roll about the normal and the
+//! null space: the cost gradient projected on the pose Jacobian's null space, then back onto
+//! the pose) lower its cost further where they can.
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, Vector3, Vector6};
 
@@ -74,6 +77,10 @@ pub struct IkOptions {
     pub seed: u64,
     /// Iterations per start (default 60; at most [`MAX_ITERATIONS`]).
     pub max_iterations: usize,
+    /// Descent steps on the cost from the best start over the pose's solution set (the roll
+    /// about the normal and the null space; default 4; at most [`MAX_ITERATIONS`]). 0 keeps
+    /// the best start as found.
+    pub refine: usize,
     /// Acceptance: position residual (m) and normal angle (rad) at most this (default 1e-10),
     /// and velocity residual at most this × max(1, |v*|) (m/s).
     pub tolerance: f64,
@@ -85,6 +92,7 @@ impl Default for IkOptions {
             starts: 32,
             seed: 0,
             max_iterations: 60,
+            refine: 4,
             tolerance: 1e-10,
         }
     }
@@ -301,16 +309,29 @@ fn solve_velocity(
         // value of J_v below 1e-4 of the largest) are dropped: producing 1 m/s along them
         // would take 10⁴ times the joint rates of the best direction, beyond any arm's
         // velocity limits, and the residual left says so (Singular).
-        let eig = SymmetricEigen::new(m);
-        let emax = eig.eigenvalues.amax();
-        let mut lam = Vector3::zeros();
-        for k in 0..3 {
-            let ev = eig.eigenvalues[k];
-            if ev > 1e-8 * emax && ev > 0.0 {
-                let u: Vector3<f64> = eig.eigenvectors.column(k).into();
-                lam += u * (u.dot(&rhs) / ev);
+        // Fast path: λ_max ≤ tr M and λ_min ≥ det M / λ_max², so det/tr³ > 1e-8 proves the
+        // eigenvalue ratio above the cut, and Cholesky solves exactly what the
+        // pseudo-inverse would.
+        let tr = m.trace();
+        let fast = (m.determinant() > 1e-8 * tr * tr * tr)
+            .then(|| m.cholesky())
+            .flatten();
+        let lam = match fast {
+            Some(ch) => ch.solve(&rhs),
+            None => {
+                let eig = SymmetricEigen::new(m);
+                let emax = eig.eigenvalues.amax();
+                let mut lam = Vector3::zeros();
+                for k in 0..3 {
+                    let ev = eig.eigenvalues[k];
+                    if ev > 1e-8 * emax && ev > 0.0 {
+                        let u: Vector3<f64> = eig.eigenvectors.column(k).into();
+                        lam += u * (u.dot(&rhs) / ev);
+                    }
+                }
+                lam
             }
-        }
+        };
         let mut worst: Option<(usize, f64)> = None;
         for i in 0..n {
             if !fixed[i] {
@@ -394,6 +415,13 @@ fn check_options(o: &IkOptions) -> Result<(), ArmError> {
             "max_iterations",
             "is not in 1..=1000",
             o.max_iterations as f64,
+        ));
+    }
+    if o.refine > MAX_ITERATIONS {
+        return Err(ArmError::bad(
+            "refine",
+            "is more than the cap",
+            o.refine as f64,
         ));
     }
     if !(o.tolerance.is_finite() && o.tolerance >= 1e-15 && o.tolerance <= 1e-2) {
@@ -487,6 +515,19 @@ impl Search<'_> {
             return;
         }
         self.converged += 1;
+        if let Some(c) = self.candidate(&pr) {
+            self.feasible += 1;
+            if self.best.is_none_or(|b| c.cost < b.cost) {
+                self.best = Some(c);
+            }
+        }
+    }
+
+    /// The candidate at a converged pose: the optimal joint velocity, the cost, the checks.
+    /// Failures are noted (the nearest miss is kept) and give `None`.
+    fn candidate(&mut self, pr: &PoseResult) -> Option<ImpactSolution> {
+        let chain = self.chain;
+        let tol = self.opts.tolerance;
         let dof = chain.dof();
         let mut q = pr.q;
         let mut h = [1.0; MAX_JOINTS];
@@ -524,14 +565,14 @@ impl Search<'_> {
                         velocity_residual: r,
                     });
                 }
-                return;
+                return None;
             }
             VelocityOutcome::Limit(i, ex) => {
                 self.note_limit(ArmError::VelocityLimit {
                     joint: chain.joints()[i].name,
                     excess: ex,
                 });
-                return;
+                return None;
             }
         };
         let mut qv = JointVec::zeros(dof);
@@ -552,11 +593,11 @@ impl Search<'_> {
                     &state,
                     *impact_time,
                 ) else {
-                    return;
+                    return None;
                 };
                 if let Err(e) = s.margins.check(chain) {
                     self.note_limit(e);
-                    return;
+                    return None;
                 }
                 let mut c = 0.0;
                 for i in 0..dof {
@@ -573,20 +614,91 @@ impl Search<'_> {
                 (c, None)
             }
         };
-        self.feasible += 1;
-        if self.best.is_none_or(|b| cost < b.cost) {
-            self.best = Some(ImpactSolution {
-                state,
-                position_residual: pr.position,
-                normal_residual: pr.angle,
-                velocity_residual: vres,
-                manipulability: manip,
-                cost,
-                stroke,
-                converged_starts: 0,
-                feasible_starts: 0,
-            });
+        Some(ImpactSolution {
+            state,
+            position_residual: pr.position,
+            normal_residual: pr.angle,
+            velocity_residual: vres,
+            manipulability: manip,
+            cost,
+            stroke,
+            converged_starts: 0,
+            feasible_starts: 0,
+        })
+    }
+
+    /// Descent on the cost over the pose's solution set from the best candidate: steps
+    /// along the cost gradient (velocity held) projected on the null space of the pose
+    /// Jacobian, back onto the pose by Levenberg–Marquardt, kept if the cost (with the
+    /// velocity solved again and every check) falls; the step grows ×1.5 on success and
+    /// halves on failure. `opts.refine` trial steps at most.
+    fn refine(&mut self, mut best: ImpactSolution) -> ImpactSolution {
+        let chain = self.chain;
+        let dof = chain.dof();
+        let mut alpha = 0.1;
+        for _ in 0..self.opts.refine {
+            let q = best.state.q;
+            let qd = best.state.qd;
+            let mut g = SVector::<f64, MAX_JOINTS>::zeros();
+            match self.cost {
+                ImpactCost::Stroke {
+                    start,
+                    impact_time,
+                    weights,
+                    ..
+                } => {
+                    let t = *impact_time;
+                    for i in 0..dof {
+                        // ∂/∂q₁ of hermite_cost: w(24Δ/T³ − 12(v₀ + v₁)/T²).
+                        let d = q[i] - start.q[i];
+                        g[i] = weights[i]
+                            * (24.0 * d / (t * t * t) - 12.0 * (start.qd[i] + qd[i]) / (t * t));
+                    }
+                }
+                ImpactCost::Rest { rest, weights } => {
+                    for i in 0..dof {
+                        g[i] = 2.0 * weights[i] * (q[i] - rest[i]);
+                    }
+                }
+            }
+            let (_, j) = residual(chain, q.raw(), &self.p, &self.n);
+            let a = gram(&j, dof) + Matrix6::identity() * 1e-10;
+            let Some(ch) = a.cholesky() else { break };
+            let y = ch.solve(&(j * g));
+            for i in 0..dof {
+                g[i] -= j.column(i).dot(&y);
+            }
+            let m = g.amax();
+            if m.is_nan() || m <= 1e-12 {
+                break;
+            }
+            let mut trial = [0.0; MAX_JOINTS];
+            for i in 0..dof {
+                trial[i] = q[i] - alpha * g[i] / m;
+            }
+            let pr = solve_pose(
+                chain,
+                &self.p,
+                &self.n,
+                &trial,
+                10,
+                self.opts.tolerance,
+                true,
+            );
+            let better = if pr.position <= self.opts.tolerance && pr.angle <= self.opts.tolerance {
+                self.candidate(&pr).filter(|c| c.cost < best.cost)
+            } else {
+                None
+            };
+            match better {
+                Some(c) => {
+                    best = c;
+                    alpha *= 1.5;
+                }
+                None => alpha *= 0.5,
+            }
         }
+        best
     }
 
     /// Keeps the limit failure with the smallest excess (the nearest miss).
@@ -602,8 +714,9 @@ impl Search<'_> {
         }
     }
 
-    fn finish(self) -> Result<ImpactSolution, ArmError> {
-        if let Some(mut b) = self.best {
+    fn finish(mut self) -> Result<ImpactSolution, ArmError> {
+        if let Some(b) = self.best {
+            let mut b = self.refine(b);
             b.converged_starts = self.converged;
             b.feasible_starts = self.feasible;
             return Ok(b);

@@ -121,6 +121,23 @@ fn stroke_cost_chooses_a_checked_stroke_that_meets_the_impact() {
     }
     // The reported cost is the stroke's ∫|q̈|².
     assert!((s.cost - stroke.stroke_cost).abs() <= 1e-9 * s.cost);
+    // The descent over the free roll and null space only lowers the cost.
+    let raw = robot
+        .impact(
+            &t,
+            ti,
+            None,
+            &IkOptions {
+                refine: 0,
+                ..IkOptions::default()
+            },
+        )
+        .unwrap();
+    eprintln!(
+        "cost: best start {:.6}, after descent {:.6}",
+        raw.cost, s.cost
+    );
+    assert!(s.cost <= raw.cost);
     // Starting again from that solution can only find the same cost or less.
     let again = robot
         .impact(&t, ti, Some(&s.state.q), &IkOptions::default())
