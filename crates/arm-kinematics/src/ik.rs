@@ -444,10 +444,10 @@ fn check_cost(chain: &Chain, cost: &ImpactCost) -> Result<(), ArmError> {
         } => {
             chain.check_positions(start.q.as_slice())?;
             chain.check_velocities(start.qd.as_slice())?;
-            if !(impact_time.is_finite() && *impact_time > 0.0) {
+            if !(1e-4..=1e3).contains(impact_time) {
                 return Err(ArmError::bad(
                     "impact_time",
-                    "is not a positive finite time",
+                    "is not in [1e-4, 1e3] s",
                     *impact_time,
                 ));
             }

@@ -10,7 +10,8 @@
 //!   Jacobian (linear rows first).
 //! - [`solve_impact`], [`solve_impact_near`]: IK at the impact — paddle centre (3), face
 //!   normal (2) and contact-point velocity (3) — by damped least squares with joint limits,
-//!   multi-start over the free roll and null space, chosen by an [`ImpactCost`].
+//!   multi-start over the free roll and null space, chosen by an [`ImpactCost`] and refined
+//!   by a few descent steps over the pose's solution set.
 //! - [`JointStroke`]: cubic strokes per joint to the impact state and a follow-through to
 //!   rest, with closed-form limit checks and ∫|q̈|².
 //! - [`track`]: differential-IK tracking of a paddle trajectory at a command rate.

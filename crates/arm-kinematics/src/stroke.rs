@@ -300,10 +300,10 @@ impl JointStroke {
         impact_time: f64,
     ) -> Result<JointStroke, ArmError> {
         let n = chain.dof();
-        if !(impact_time.is_finite() && impact_time > 0.0) {
+        if !(1e-4..=1e3).contains(&impact_time) {
             return Err(ArmError::bad(
                 "impact_time",
-                "is not a positive finite time",
+                "is not in [1e-4, 1e3] s",
                 impact_time,
             ));
         }
@@ -344,6 +344,14 @@ impl JointStroke {
                 }
             };
             fc += weights[i] * follow[i].acceleration_cost(tf);
+        }
+        if !(sc.is_finite() && fc.is_finite() && tf.is_finite()) {
+            // Finite inputs within their ranges cannot get here; kept so that no NaN leaves.
+            return Err(ArmError::bad(
+                "impact",
+                "gives a non-finite stroke",
+                sc + fc,
+            ));
         }
         let mut margins = Margins::infinite();
         cubic_margins(

@@ -103,6 +103,13 @@ fn check_opts(o: &TrackOptions) -> Result<(), ArmError> {
         if !(v.is_finite() && v >= 0.0) {
             return Err(ArmError::bad(f, "is not a non-negative finite number", v));
         }
+        // Explicit Euler on ė = −k e is stable for k dt < 2; k dt ≤ 1 keeps it monotone.
+        if f != "damping" && v > o.rate {
+            return Err(ArmError::bad(f, "is above the rate (k dt > 1 per tick)", v));
+        }
+    }
+    if o.damping > 1.0 {
+        return Err(ArmError::bad("damping", "is above 1", o.damping));
     }
     Ok(())
 }
@@ -235,6 +242,13 @@ where
         let cmd = primary + null;
         for i in 0..n {
             qd[i] = cmd[i];
+        }
+        if qd.as_slice().iter().any(|x| !x.is_finite()) {
+            return Err(ArmError::bad(
+                "reference",
+                "drives the joint rates to non-finite values at t",
+                t,
+            ));
         }
         // Margins of the commanded state.
         for (i, j) in chain.joints().iter().enumerate() {

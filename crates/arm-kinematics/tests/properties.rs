@@ -96,6 +96,41 @@ proptest! {
     }
 
     #[test]
+    fn tracking_and_robots_never_panic(
+        gains in prop::collection::vec(any_f64(), 6),
+        t1 in any_f64(),
+        q in prop::collection::vec(any_f64(), 5),
+        p in prop::collection::vec(any_f64(), 3),
+    ) {
+        let chain = gantry();
+        let acc = [20.0, 20.0, 50.0, 50.0, 50.0];
+        let _ = arm_kinematics::Robot::new(chain.clone(), &acc, &q, &q, &q, gains[0]);
+        let rest = JointVec::from_slice(&[0.0, 0.4, 0.0, 0.5, 0.0]).unwrap();
+        let o = arm_kinematics::TrackOptions {
+            rate: gains[0].abs() * 1000.0,
+            damping: gains[1].abs().min(1.0),
+            position_gain: gains[2],
+            normal_gain: gains[3],
+            rest_gain: gains[4],
+            limit_gain: gains[5],
+        };
+        let reference = |_t: f64| arm_kinematics::PaddleReference {
+            position: Vector3::new(p[0], p[1], p[2]),
+            velocity: Vector3::new(p[2], p[0], p[1]),
+            orientation: nalgebra::Rotation3::identity(),
+            angular_velocity: Vector3::new(p[1], p[2], p[0]),
+        };
+        let q0 = JointVec::from_slice(&q).unwrap();
+        let acc = JointVec::from_slice(&acc).unwrap();
+        if let Ok(r) = arm_kinematics::track(
+            &chain, &acc, &rest, &q0, 0.0, t1.clamp(-1.0, 0.2), reference, &o, |_, _, _| {},
+        ) {
+            prop_assert!(r.max_position_error.is_finite() && r.max_normal_error.is_finite());
+            prop_assert!(finite(r.q.as_slice()) && finite(r.qd.as_slice()));
+        }
+    }
+
+    #[test]
     fn urdf_loading_never_panics(cut in 0usize..3000, junk in "[<>/=\" a-z0-9.-]{0,40}") {
         // Truncated and corrupted fixtures.
         for text in [PLANAR3, GANTRY, PANDA] {

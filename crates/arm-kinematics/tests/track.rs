@@ -137,3 +137,37 @@ fn tracking_rejects_bad_input() {
         })
     ));
 }
+
+#[test]
+fn null_space_motion_moves_a_redundant_arm_towards_rest_without_moving_the_paddle() {
+    let chain = panda();
+    let acc = JointVec::from_slice(&PANDA_ACC).unwrap();
+    let rest = JointVec::from_slice(&[0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]).unwrap();
+    // Hold the paddle of a posture away from rest still for 2 s.
+    let qa = JointVec::from_slice(&[0.4, -0.1, -0.4, -2.0, 0.3, 1.8, 0.6]).unwrap();
+    let m = Matrix3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+    let hold = reference(&chain, &m, &qa, &JointVec::zeros(7));
+    let dist = |q: &JointVec| (0..7).map(|i| (q[i] - rest[i]).powi(2)).sum::<f64>().sqrt();
+    let rep = track(
+        &chain,
+        &acc,
+        &rest,
+        &qa,
+        0.0,
+        2.0,
+        |_| hold,
+        &TrackOptions::default(),
+        |_, _, _| {},
+    )
+    .unwrap();
+    eprintln!(
+        "distance to rest {:.4} -> {:.4} rad, paddle error {:.2e} m",
+        dist(&qa),
+        dist(&rep.q),
+        rep.max_position_error
+    );
+    // One redundant degree of freedom: the distance falls but need not reach 0.
+    assert!(dist(&rep.q) < 0.9 * dist(&qa));
+    // The null-space motion moves the paddle only through the damping and the Euler step.
+    assert!(rep.max_position_error < 1e-4 && rep.max_normal_error < 1e-4);
+}
