@@ -324,6 +324,11 @@ impl JointStroke {
         // 1e-12 longer than the bound, so the joint that sets it stays inside its limit after
         // rounding (|q̈(0)| = 2|q̇ᵢ|/t_f would otherwise land an ulp over it).
         tf *= 1.0 + 1e-12;
+        // An impact state at rest to within 1 ns of stopping has no follow-through (its
+        // cubic would divide by t_f²).
+        if tf < 1e-9 {
+            tf = 0.0;
+        }
         let mut stroke = [Cubic::default(); MAX_JOINTS];
         let mut follow = [Cubic::default(); MAX_JOINTS];
         let (mut sc, mut fc) = (0.0, 0.0);
