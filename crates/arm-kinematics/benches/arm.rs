@@ -106,6 +106,26 @@ fn ik_from_neighbour(b: divan::Bencher) {
     });
 }
 
+/// As `ik_from_neighbour` without the descent steps (`refine: 0`): the warm start alone.
+#[divan::bench]
+fn ik_from_neighbour_no_refine(b: divan::Bencher) {
+    let r = robot();
+    let t = target(&r, &impact_state(&r));
+    let o = IkOptions {
+        refine: 0,
+        ..IkOptions::default()
+    };
+    let prev = r.impact(&t, IMPACT_TIME, None, &o).unwrap().state.q;
+    let mut t2 = t;
+    t2.position += t.velocity.normalize() * 0.002;
+    b.bench(|| {
+        black_box(
+            r.impact_near(black_box(&t2), IMPACT_TIME + 0.001, &prev, &o)
+                .unwrap(),
+        )
+    });
+}
+
 /// Cubics to the chosen impact state and the follow-through, with the closed-form limit
 /// checks.
 #[divan::bench]
