@@ -211,7 +211,7 @@ pub struct Pose {
 }
 
 /// A serial chain loaded from a URDF (see [`Chain::from_urdf`]). Everything after loading is
-/// allocation-free.
+/// allocation-free, cloning included (fixed storage, names in [`Name`]s).
 #[derive(Clone, Debug)]
 pub struct Chain {
     pub(crate) n: usize,
@@ -225,8 +225,8 @@ pub struct Chain {
     pub(crate) paddle_centre: Vector3<f64>,
     /// Unit paddle normal in the tip frame.
     pub(crate) paddle_normal: Vector3<f64>,
-    pub(crate) base_link: String,
-    pub(crate) tip_link: String,
+    pub(crate) base_link: Name,
+    pub(crate) tip_link: Name,
 }
 
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
@@ -267,12 +267,12 @@ impl Chain {
 
     /// The base link's name.
     pub fn base_link(&self) -> &str {
-        &self.base_link
+        self.base_link.as_str()
     }
 
     /// The tip link's name.
     pub fn tip_link(&self) -> &str {
-        &self.tip_link
+        self.tip_link.as_str()
     }
 
     /// The base link's pose in the world frame.

@@ -225,10 +225,7 @@ impl Chain {
                 continue;
             }
             acc = Frame::IDENTITY;
-            let name = Name::new(j.name).ok_or(LoadError::NameTooLong {
-                name: j.name.to_string(),
-                max: MAX_NAME_LEN,
-            })?;
+            let name = name_of(j.name)?;
             let bad = |what| LoadError::BadJoint {
                 joint: j.name.to_string(),
                 what,
@@ -289,10 +286,17 @@ impl Chain {
             tip_fixed,
             paddle_centre: spec.paddle_centre,
             paddle_normal: spec.paddle_normal / nn,
-            base_link: spec.base_link.clone(),
-            tip_link: spec.tip_link.clone(),
+            base_link: name_of(&spec.base_link)?,
+            tip_link: name_of(&spec.tip_link)?,
         })
     }
+}
+
+fn name_of(s: &str) -> Result<Name, LoadError> {
+    Name::new(s).ok_or(LoadError::NameTooLong {
+        name: s.to_string(),
+        max: MAX_NAME_LEN,
+    })
 }
 
 /// A rotation taking +z to the unit vector `a`.
