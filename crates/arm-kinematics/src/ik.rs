@@ -57,8 +57,8 @@ pub enum ImpactCost {
         /// Weights w_j (see [`crate::cost_weights`]).
         weights: JointVec,
     },
-    /// Σ w_j (q_j − rest_j)² for the configuration and Σ w_j q̇_j² (minimised exactly) for
-    /// the velocity: the posture nearest the rest posture.
+    /// Σ w_j ((q_j − rest_j)² + (q̇_j · 1 s)²): the posture nearest the rest posture, with
+    /// the least weighted joint speed (the velocity part minimised exactly at each posture).
     Rest {
         /// The rest posture.
         rest: JointVec,
