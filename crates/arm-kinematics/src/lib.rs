@@ -19,7 +19,16 @@
 //!   together.
 //!
 //! Units are SI (rad and m for joints). Collisions between links, and between the arm and
-//! the table, are not modelled.
+//! the table, are not modelled ([`JointStroke::min_paddle_height`] gives the lowest paddle
+//! height for a caller's floor check).
+//!
+//! A planner holds a [`Robot`] (`Chain::from_urdf` + [`Robot::new`]) and, per plan, calls
+//! [`Robot::impact`] with the paddle's impact target and time (the multi-start search; its
+//! `stroke` is the checked [`JointStroke`]), or [`Robot::impact_near`] from the previous
+//! candidate's `state.q` when scanning impact times; samples the stroke with
+//! [`JointStroke::sample`] at its command rate from 0 to [`JointStroke::end_time`]; and, for
+//! the task-space alternative, [`Robot::track`]s its SE(3) trajectory. A replan starts from
+//! [`Robot::with_start`].
 //!
 //! ```
 //! use arm_kinematics::{Chain, ChainSpec};
