@@ -326,3 +326,40 @@ fn bad_targets_and_options_are_typed_errors() {
     ));
     let _ = c.jacobian(&[0.0; 3], JacobianPoint::Tip).unwrap();
 }
+
+#[test]
+fn panda_strokes_from_rest_to_random_nearby_impacts() {
+    // Impact states within ±0.5 rad of rest at up to 40% of the velocity limits, reached
+    // in 0.6 s from rest: every plan found meets its target to 1e-10 and passes every
+    // limit; the fraction found is printed (limits make some infeasible).
+    let robot = panda_robot();
+    let c = robot.chain();
+    let mut rng = Rng(31);
+    let (mut ok, n) = (0, 100);
+    let mut reasons = std::collections::BTreeMap::new();
+    for _ in 0..n {
+        let mut q = *robot.rest();
+        for (i, j) in c.joints().iter().enumerate() {
+            q[i] = (q[i] + rng.uniform(-0.5, 0.5)).clamp(j.lower(), j.upper());
+        }
+        let qd = rng.velocity(c, 0.4);
+        let t = target_of(c, &q, &qd);
+        match robot.impact(&t, 0.6, None, &IkOptions::default()) {
+            Ok(s) => {
+                ok += 1;
+                let (p, nr, v) = impact_residuals(c, &t, &s.state).unwrap();
+                assert!(p <= 1e-10 && nr <= 1e-10 && v <= 1e-10);
+                let stroke = robot.stroke(&s.state, 0.6).unwrap();
+                assert!((stroke.stroke_cost - s.cost).abs() <= 1e-9 * s.cost);
+            }
+            Err(e) => {
+                let kind = format!("{e:?}");
+                *reasons
+                    .entry(kind.split([' ', '{']).next().unwrap_or("").to_string())
+                    .or_insert(0) += 1;
+            }
+        }
+    }
+    eprintln!("found {ok}/{n}; failures by kind: {reasons:?}");
+    assert!(ok >= n / 2, "{ok}/{n}");
+}
