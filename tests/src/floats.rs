@@ -5,7 +5,8 @@
 
 use std::fmt;
 
-use batting_planner::{Plan, SimulationReport};
+use batting_planner::Plan;
+use batting_sim::SimulationReport;
 use nalgebra::{Rotation3, Vector3};
 use serde::Serialize;
 use serde::ser;

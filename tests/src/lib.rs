@@ -11,7 +11,7 @@ pub mod physical;
 
 use std::path::PathBuf;
 
-use batting_planner::Scenario;
+use batting_format::Scenario;
 use serde_json::Value;
 
 /// `<repo>/../shared`, the project's read-only reference material.

@@ -1,4 +1,4 @@
-//! Random *physical* scenarios (issue 9): an incoming ball near the net or over the
+//! Random *physical* scenarios: an incoming ball near the net or over the
 //! opponent's half moving towards us at 2-8 m/s with up to 150 rad/s of spin, an impact
 //! time of 0.2-0.6 s, a target on the opponent's court reached after 0.4-1.0 s with a
 //! wanted spin of up to ±100 rad/s per component, and the paper's paddle start or a
@@ -6,8 +6,8 @@
 //! test can draw (and shrink) them; `batting-planner`'s `worst_case` bench draws the same
 //! ranges.
 
-use batting_planner::Scenario;
-use batting_planner::scenario::{BallInput, ImpactSpec, PaddleInput, SpinYz, TargetSpec};
+use batting_format::Scenario;
+use batting_format::scenario::{BallInput, ImpactSpec, PaddleInput, SpinYz, TargetSpec};
 use nalgebra::{Rotation3, Unit, Vector3};
 
 /// How many uniform numbers [`physical_scenario`] reads.

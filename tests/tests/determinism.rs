@@ -1,4 +1,4 @@
-//! Determinism (issue 9): the same input gives bit-identical output across runs and across
+//! Determinism: the same input gives bit-identical output across runs and across
 //! threads, the timing fields aside. The plan (`PlanOutput` without `timing_us`) and the
 //! simulation (`SimulationOutput`) of a set of scenarios — the references, the plane and
 //! workspace selections, a track, and random physical scenarios — are rendered as JSON
@@ -6,11 +6,15 @@
 //! one thread, again on one thread, and on 2 and 4 threads at once, and compared byte for
 //! byte; so are the per-ball records of a batch (`plan_us` aside).
 
-use batting_planner::batch::{BallId, BallRecord, BatchConfig, run_ball};
+use batting_format::Scenario;
+use batting_format::output::{OutputOptions, PlanOutput};
+use batting_format::scenario::{ImpactSpec, WorkspaceSpec};
 use batting_planner::impact::ImpactSelection;
-use batting_planner::output::{OutputOptions, PlanOutput, SimulationOutput};
-use batting_planner::scenario::{ImpactSpec, PlanRequest, WorkspaceSpec};
-use batting_planner::{Scenario, plan, simulate};
+use batting_planner::plan;
+use batting_planner::request::PlanRequest;
+use batting_sim::batch::{BallId, BallRecord, BatchConfig, run_ball};
+use batting_sim::output::SimulationOutput;
+use batting_sim::simulate;
 use e2e_tests::physical::{UNIFORMS, physical_scenario};
 use e2e_tests::reference_scenario;
 use nalgebra::Vector3;

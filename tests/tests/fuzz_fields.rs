@@ -1,6 +1,6 @@
 //! Every numeric field of the scenario, set to arbitrary finite and non-finite values,
 //! through validation, the planner, the plan's output and the closed-loop simulator
-//! (issue 9): each input gives `Ok` or a typed error with a one-line message, never a
+//!: each input gives `Ok` or a typed error with a one-line message, never a
 //! panic, and no `Ok` holds a NaN or an infinity anywhere (the `Plan` itself, its commanded
 //! motion sampled over its whole span, the stored trajectory, `PlanOutput`,
 //! `SimulationReport` and `SimulationOutput`, each checked float by float; JSON would hide
@@ -15,12 +15,14 @@
 use std::collections::BTreeMap;
 use std::sync::Mutex;
 
-use batting_planner::output::{OutputOptions, PlanOutput, SimulationOutput};
-use batting_planner::params::ParameterOverrides;
-use batting_planner::scenario::{
-    ContactModel, ImpactSpec, Method, Objective, PaddleLimitsSpec, TrackPoint, WorkspaceSpec,
-};
-use batting_planner::{PlannerParameters, Scenario, plan, simulate};
+use batting_format::Scenario;
+use batting_format::output::{OutputOptions, PlanOutput};
+use batting_format::overrides::ParameterOverrides;
+use batting_format::scenario::{ImpactSpec, PaddleLimitsSpec, TrackPoint, WorkspaceSpec};
+use batting_planner::request::{ContactModel, Method, Objective};
+use batting_planner::{PlannerParameters, plan};
+use batting_sim::output::SimulationOutput;
+use batting_sim::simulate;
 use e2e_tests::floats::{non_finite_floats, plan_non_finite, report_non_finite};
 use e2e_tests::reference_scenario;
 use proptest::prelude::*;

@@ -1,4 +1,4 @@
-//! The scenario parser on arbitrary text (issue 9, fuzzing on the stable toolchain):
+//! The scenario parser on arbitrary text (fuzzing on the stable toolchain):
 //! `Scenario::parse`, `from_json` and `from_toml` on arbitrary bytes, on arbitrary Unicode,
 //! on the reference scenarios (JSON and TOML) cut, spliced and sprinkled with tokens, and
 //! on deeply nested documents. Each returns `Ok` or an `Error::Parse` with a one-line
@@ -7,7 +7,8 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use batting_planner::{Error, Scenario, plan};
+use batting_format::Scenario;
+use batting_planner::{Error, plan};
 use e2e_tests::floats::plan_non_finite;
 use e2e_tests::reference_text;
 use proptest::prelude::*;

@@ -1,4 +1,4 @@
-//! Random physical scenarios (issue 9) through the whole planner and the closed-loop
+//! Random physical scenarios through the whole planner and the closed-loop
 //! simulator: every `Ok` plan (the planner has already refused early contact) is flown
 //! against its commanded paddle motion with radius-aware contact and must land within
 //! 1e-6 m of its target (the tolerance of the issue; the plan's backward solution stops at
@@ -8,9 +8,10 @@
 use std::collections::BTreeMap;
 use std::sync::Mutex;
 
-use batting_planner::output::SimulationOutput;
-use batting_planner::simulate::Outcome;
-use batting_planner::{plan, simulate};
+use batting_planner::plan;
+use batting_sim::output::SimulationOutput;
+use batting_sim::simulate;
+use batting_sim::simulate::Outcome;
 use e2e_tests::floats::{non_finite_floats, plan_non_finite};
 use e2e_tests::physical::{UNIFORMS, names_a_quantity, physical_scenario};
 use proptest::prelude::*;

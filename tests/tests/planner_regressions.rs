@@ -1,11 +1,13 @@
-//! Failures the robustness tests found in `batting-planner` (issue 9), kept as regression
+//! Failures the robustness tests found in `batting-planner`, kept as regression
 //! tests: each is the minimal input of a property of `physical.rs` or `fuzz_fields.rs`
 //! that the planner broke when it was found. They fail until the planner is fixed; the
 //! assertions accept any fix (a typed error naming the quantity, or a correct result).
 
-use batting_planner::output::{OutputOptions, PlanOutput};
-use batting_planner::simulate::Outcome;
-use batting_planner::{Scenario, plan, simulate};
+use batting_format::Scenario;
+use batting_format::output::{OutputOptions, PlanOutput};
+use batting_planner::plan;
+use batting_sim::simulate;
+use batting_sim::simulate::Outcome;
 use e2e_tests::physical::names_a_quantity;
 use e2e_tests::reference_scenario;
 
@@ -62,7 +64,7 @@ fn target_reached_rising_from_below_the_table_is_not_an_ok_plan() {
 #[test]
 fn huge_delta_gives_an_error_not_a_panic_or_an_unbounded_output() {
     let mut s = reference_scenario("paper-6-1.json");
-    s.parameters = Some(batting_planner::params::ParameterOverrides {
+    s.parameters = Some(batting_format::overrides::ParameterOverrides {
         delta: Some(f64::MAX),
         ..Default::default()
     });

@@ -2,7 +2,8 @@
 //! example against its independent reference, the Sec. 6.1 printed values, and the plan's
 //! refusal of an early contact.
 
-use batting_planner::{Error, plan, simulate};
+use batting_planner::{Error, plan};
+use batting_sim::simulate;
 use e2e_tests::{max_abs_diff, numbers, reference_json, reference_scenario};
 use nalgebra::Vector3;
 
@@ -111,7 +112,7 @@ fn a_paddle_in_the_balls_path_is_refused() {
                     "orientation": [[0, 0, 1], [0, 1, 0], [-1, 0, 0]],
                     "velocity": [0, 0, 0], "angular_velocity": [0, 0, 0] }
     }"#;
-    let req = batting_planner::Scenario::parse(text)
+    let req = batting_format::Scenario::parse(text)
         .unwrap()
         .to_request()
         .unwrap();

@@ -4,8 +4,11 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use batting_planner::output::{OutputOptions, PlanOutput, SimulationOutput};
-use batting_planner::{Scenario, plan, simulate};
+use batting_format::Scenario;
+use batting_format::output::{OutputOptions, PlanOutput};
+use batting_planner::plan;
+use batting_sim::output::SimulationOutput;
+use batting_sim::simulate;
 use e2e_tests::floats::non_finite_floats;
 use e2e_tests::reference_json;
 use proptest::prelude::*;

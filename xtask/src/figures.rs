@@ -11,8 +11,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use batting_planner::figures::{self, FigureSpec};
-use batting_planner::{PlannerParameters, Scenario};
+use batting_figures as figures;
+use batting_figures::FigureSpec;
+use batting_format::Scenario;
+use batting_planner::PlannerParameters;
 use nalgebra::Vector3;
 use serde::Deserialize;
 

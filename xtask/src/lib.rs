@@ -17,8 +17,10 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use batting_planner::scenario::{ContactModel, Method};
-use batting_planner::{Plan, PlanRequest, PlannerParameters, Scenario, plan, simulate};
+use batting_format::Scenario;
+use batting_planner::request::{ContactModel, Method};
+use batting_planner::{Plan, PlanRequest, PlannerParameters, plan};
+use batting_sim::simulate;
 use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 

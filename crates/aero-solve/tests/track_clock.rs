@@ -1,7 +1,7 @@
 //! The track fit on any clock: the same exact track, its timestamps shifted so that the
 //! first measurement falls just before (or after) t = 0, must fit as it does at t = 0.
 //!
-//! Regression (found by the workspace's field fuzzing, issue 9): with the first
+//! Regression (found by the workspace's field fuzzing): with the first
 //! measurement at t = −1e-6 s the backward flight over the track ended a step at
 //! t0 + h, an ulp past t_end = −1e-6 s, and the measurement loop of the normal equations,
 //! which waited for a step ending at or before the first measurement's time, asked the

@@ -14,7 +14,7 @@
 
 use nalgebra::{SVector, Vector3};
 
-use crate::{Error, check_finite};
+use crate::error::{Error, check_finite};
 
 /// The constants of model (6).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,7 +2,8 @@
 
 use nalgebra::{SVector, Vector3};
 
-use crate::{Error, Parameters, check_finite};
+use crate::Parameters;
+use crate::error::{Error, check_finite};
 
 /// The ball's state: centre position (m), velocity (m/s) and spin (rad/s), world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

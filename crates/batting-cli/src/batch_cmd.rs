@@ -1,22 +1,22 @@
 //! `batting batch FILE`: plans and simulates the stroke for each ball of a JSON array of
 //! incoming balls (in parallel over the balls), with one impact selection and target, and
 //! prints one line per ball and a summary. The per-ball work, the record formats and the
-//! summary are `batting_planner::batch`'s; this file parses the options, runs the balls on
+//! summary are `batting_sim::batch`'s; this file parses the options, runs the balls on
 //! rayon's pool with a progress bar, and renders the output.
 
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Read};
 use std::path::{Path, PathBuf};
 
-use batting_planner::batch::{
-    self, BallOutcome, BallRecord, BallResult, BatchConfig, Frame, Summary,
-};
-use batting_planner::scenario::{ImpactSpec, Objective, WorkspaceSpec};
+use batting_format::scenario::{ImpactSpec, WorkspaceSpec};
+use batting_planner::request::Objective;
+use batting_sim::batch;
+use batting_sim::batch::{BallOutcome, BallRecord, BallResult, BatchConfig, Frame, Summary};
 use clap::{Args, ValueEnum};
 use rayon::prelude::*;
 
-use crate::Failure;
-use crate::cli::Common;
+use crate::common::Common;
+use crate::failure::Failure;
 
 /// The largest input accepted, bytes (the 2,704 DeepMind serves take 0.7 MB).
 pub const MAX_BATCH_BYTES: u64 = 256 << 20;
@@ -268,9 +268,9 @@ pub fn run(a: &BatchArgs) -> Result<String, Failure> {
     let results = run_all(&c, &records, a.threads)?;
     let summary = batch::summarize(&results);
     if let Some(path) = &a.plot {
-        let points: Vec<batting_planner::figures::BatchPoint> = results
+        let points: Vec<batting_figures::BatchPoint> = results
             .iter()
-            .map(|r| batting_planner::figures::BatchPoint {
+            .map(|r| batting_figures::BatchPoint {
                 impact: r.impact.as_ref().map(|i| {
                     nalgebra::Vector3::new(
                         i.ball_position[0],
@@ -284,7 +284,7 @@ pub fn run(a: &BatchArgs) -> Result<String, Failure> {
                 outcome: outcome_name(r.outcome).to_string(),
             })
             .collect();
-        batting_planner::figures::batch_landing_plot(
+        batting_figures::batch_landing_plot(
             &points,
             &format!(
                 "batch: {} balls, {} returned",

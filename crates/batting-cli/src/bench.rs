@@ -1,7 +1,7 @@
 //! `batting bench`: plans one request repeatedly and summarises the planner's own stage
 //! times and the heap allocations made inside `plan`.
 
-use batting_planner::planner::StageTimes;
+use batting_planner::plan::StageTimes;
 use batting_planner::{Error, PlanRequest, plan};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};

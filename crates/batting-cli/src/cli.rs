@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::common::Common;
+
 /// Exit statuses, also listed in `batting --help`.
 pub const EXIT_HELP: &str = "\
 EXIT STATUS:
@@ -73,14 +75,6 @@ and output excluded). Build with --release for meaningful times."
     Robustness(crate::robustness_cmd::RobustnessArgs),
 }
 
-/// Options every subcommand takes.
-#[derive(Debug, Args)]
-pub struct Common {
-    /// Print JSON (one object on stdout) instead of the readable summary.
-    #[arg(long)]
-    pub json: bool,
-}
-
 /// `batting plan`.
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -93,7 +87,7 @@ pub struct PlanArgs {
     pub no_timing: bool,
     /// Rate of the commanded samples, Hz (in (0, 1e6], and at most 200000 samples over
     /// the command's span).
-    #[arg(long, value_name = "HZ", allow_negative_numbers = true, default_value_t = batting_planner::output::DEFAULT_COMMAND_RATE_HZ)]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true, default_value_t = batting_format::output::DEFAULT_COMMAND_RATE_HZ)]
     pub rate: f64,
     #[command(flatten)]
     pub common: Common,

@@ -3,9 +3,9 @@
 use std::io::Read;
 use std::path::Path;
 
-use batting_planner::Scenario;
+use batting_format::Scenario;
 
-use crate::Failure;
+use crate::failure::Failure;
 
 /// The largest scenario accepted, bytes. A scenario is a few hundred bytes; a track of the
 /// most measurements the planner accepts stays far below this. The bound keeps a wrong

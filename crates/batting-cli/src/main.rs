@@ -14,6 +14,8 @@ mod alloc;
 mod batch_cmd;
 mod bench;
 mod cli;
+mod common;
+mod failure;
 mod input;
 mod plot_cmd;
 mod robustness_cmd;
@@ -23,66 +25,17 @@ mod text;
 use std::io::Write;
 use std::process::ExitCode;
 
-use batting_planner::output::{OutputOptions, PlanOutput, SimulationOutput};
-use batting_planner::{Error, plan, simulate};
+use batting_format::output::{OutputOptions, PlanOutput};
+use batting_planner::plan;
+use batting_sim::output::SimulationOutput;
+use batting_sim::simulate;
 use clap::{CommandFactory, FromArgMatches};
-use serde::Serialize;
 
 use crate::cli::{Cli, Command};
+use crate::failure::{Failure, render};
 
 #[global_allocator]
 static ALLOCATOR: alloc::Counting = alloc::Counting::new();
-
-/// Why the command failed: the exit status and the one-line message.
-#[derive(Debug)]
-pub struct Failure {
-    code: u8,
-    message: String,
-}
-
-impl Failure {
-    /// Exit status 2: bad usage, unreadable or malformed input.
-    pub fn usage(message: impl Into<String>) -> Self {
-        Self {
-            code: 2,
-            message: message.into(),
-        }
-    }
-
-    /// Exit status 1: a valid request that has no plan, or an output error.
-    pub fn failed(message: impl Into<String>) -> Self {
-        Self {
-            code: 1,
-            message: message.into(),
-        }
-    }
-}
-
-impl From<Error> for Failure {
-    fn from(e: Error) -> Self {
-        match e {
-            Error::Parse(_) | Error::InvalidField { .. } => Self::usage(e.to_string()),
-            _ => Self::failed(e.to_string()),
-        }
-    }
-}
-
-/// The whole output, rendered before anything is written, so that a failure leaves stdout
-/// empty.
-fn render<T: Serialize>(
-    json: bool,
-    value: &T,
-    text: impl FnOnce(&T) -> String,
-) -> Result<String, Failure> {
-    if json {
-        let mut s = serde_json::to_string_pretty(value)
-            .map_err(|e| Failure::failed(format!("serialising the output: {e}")))?;
-        s.push('\n');
-        Ok(s)
-    } else {
-        Ok(text(value))
-    }
-}
 
 fn run(cli: Cli) -> Result<String, Failure> {
     match cli.command {
@@ -130,7 +83,7 @@ fn run(cli: Cli) -> Result<String, Failure> {
 const MAX_COMMAND_SAMPLES: f64 = 200_000.0;
 
 fn check_command_length(p: &batting_planner::Plan, rate: f64) -> Result<(), Failure> {
-    let span = p.impact.time + p.motion.delta + batting_planner::output::COMMAND_TAIL;
+    let span = p.impact.time + p.motion.delta + batting_format::output::COMMAND_TAIL;
     let n = rate * span;
     // A NaN or non-positive rate is left to the output's own check, which names it.
     if n > MAX_COMMAND_SAMPLES {

@@ -1,14 +1,15 @@
 //! `batting plot FILE --out DIR`: the seed paper's figure panels (Figures 3-6) for any
 //! scenario, as SVG files: (a) the paths of ball and paddle, (b) the ball's x, y, z under
 //! Liu et al. (2012)'s plan and ours, both simulated closed loop, (c) the commanded |v_P|,
-//! |ω_P| and J_Euler(t) − J_opt(t). Drawn by `batting_planner::figures`.
+//! |ω_P| and J_Euler(t) − J_opt(t). Drawn by `batting_figures`.
 
 use std::path::{Path, PathBuf};
 
-use batting_planner::figures::{self, FigureError, FigureSpec};
+use batting_figures as figures;
+use batting_figures::{FigureError, FigureSpec};
 use clap::Args;
 
-use crate::Failure;
+use crate::failure::Failure;
 
 /// `batting plot`.
 #[derive(Debug, Args)]

@@ -1,9 +1,9 @@
-//! `batting robustness FILE`: the Monte Carlo robustness study of issue 9. For one scenario,
+//! `batting robustness FILE`: the Monte Carlo robustness study. For one scenario,
 //! N trials perturb what the planner is told (the ball's position, velocity and spin, and
 //! optionally its drag, lift and restitutions), plan from that belief, and simulate the
 //! true ball against the planned paddle; the four planner variants (methods full and liu,
 //! contact models radius-aware and paper) run on the same draws. The study itself is
-//! `batting_planner::robustness`'s; this file parses the options, runs the trials on
+//! `batting_sim::robustness`'s; this file parses the options, runs the trials on
 //! rayon's pool (each trial's draws are keyed by the seed and its index, so the output
 //! other than the timing is the same for any thread count), and renders the table, the
 //! JSON and the landing scatter.
@@ -13,19 +13,22 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use batting_planner::figures::{self, BatchPoint};
-use batting_planner::replan_sim::{self, ReplanConfig};
-use batting_planner::robustness::{
-    self, DEFAULT_SIGMA_POSITION, DEFAULT_SIGMA_SPIN_RELATIVE, DEFAULT_SIGMA_VELOCITY, Row, Sigmas,
+use batting_figures as figures;
+use batting_figures::BatchPoint;
+use batting_planner::request::{ContactModel, Method};
+use batting_sim::replan_sim;
+use batting_sim::replan_sim::ReplanConfig;
+use batting_sim::robustness;
+use batting_sim::robustness::{
+    DEFAULT_SIGMA_POSITION, DEFAULT_SIGMA_SPIN_RELATIVE, DEFAULT_SIGMA_VELOCITY, Row, Sigmas,
     Study, StudyConfig, StudyReport, TrialOutcome, VARIANTS,
 };
-use batting_planner::scenario::{ContactModel, Method};
 use clap::Args;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::Failure;
-use crate::cli::Common;
+use crate::common::Common;
+use crate::failure::Failure;
 
 /// `batting robustness`.
 #[derive(Debug, Args)]
@@ -86,7 +89,7 @@ pub struct RobustnessArgs {
     /// Leave out the timing, so that two runs' outputs compare byte for byte.
     #[arg(long)]
     pub no_timing: bool,
-    /// Also run the closed loop with a simulated camera and replanning (issue 10), at these
+    /// Also run the closed loop with a simulated camera and replanning, at these
     /// rates [Hz], comma-separated (e.g. 100,500,1000), beside a single plan from the first
     /// estimate: more rows, with "replan_rate_hz" set (null for the single plan). The same
     /// trial seeds for every rate.
@@ -477,10 +480,10 @@ pub fn run(a: &RobustnessArgs) -> Result<String, Failure> {
         timing: (!a.no_timing).then_some(timing),
     };
     if replans.is_empty() {
-        return crate::render(a.common.json, &out, |o| table(o, &name));
+        return crate::failure::render(a.common.json, &out, |o| table(o, &name));
     }
     if a.common.json {
-        // The replanning rows join the study's `rows` (issue 10), marked by
+        // The replanning rows join the study's `rows`, marked by
         // "replan_rate_hz" (null: the single plan from the first estimate) and labelled
         // with their experiment, the camera closed loop.
         let mut v = serde_json::to_value(&out).map_err(|e| Failure::failed(e.to_string()))?;

@@ -2,8 +2,9 @@
 //! list of their fields generated from those schemas (so that `--help` cannot drift from
 //! the types: the descriptions are the types' own doc comments).
 
-use batting_planner::Scenario;
-use batting_planner::output::{PlanOutput, SimulationOutput};
+use batting_format::Scenario;
+use batting_format::output::PlanOutput;
+use batting_sim::output::SimulationOutput;
 use serde_json::{Map, Value, json};
 
 use crate::bench::BenchOutput;

@@ -2,7 +2,8 @@
 
 use std::fmt::Write;
 
-use batting_planner::output::{PlanOutput, SimulationOutput};
+use batting_format::output::PlanOutput;
+use batting_sim::output::SimulationOutput;
 
 use crate::bench::BenchOutput;
 

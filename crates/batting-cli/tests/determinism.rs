@@ -1,4 +1,4 @@
-//! Determinism through the binary (issue 9): the same input gives byte-identical output
+//! Determinism through the binary: the same input gives byte-identical output
 //! across runs and across thread counts, the timing fields aside. `plan --json
 //! --no-timing` and `simulate --json` (no thread pool: the count must not matter either)
 //! and `batch --json` (rayon's pool over the balls; `plan_us` removed) are run with

@@ -1,4 +1,4 @@
-//! The binary's file reading on arbitrary input (issue 9, fuzzing on the stable
+//! The binary's file reading on arbitrary input (fuzzing on the stable
 //! toolchain): a few hundred files of random bytes, of the reference scenarios (JSON and
 //! TOML) cut, spliced and sprinkled with syntax, and of deeply nested documents, through
 //! `batting plan` and `batting simulate`, by file (with and without an extension) and by

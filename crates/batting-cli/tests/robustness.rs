@@ -180,7 +180,7 @@ fn bad_requests_fail_with_one_line() {
 
 #[test]
 fn replanning_rows_join_the_study_and_beat_the_single_plan() {
-    // Issue 10: with a 2 mm camera, replanning at 100 Hz must land closer than the single
+    // With a 2 mm camera, replanning at 100 Hz must land closer than the single
     // plan from the first 50 ms of measurements (the single plan's estimate is from 25
     // frames; by t_i − ε the replans have seen ~10x more). Few trials keep the test fast.
     let file = reference("paper-6-1.json");

@@ -1,4 +1,4 @@
-//! Replanning benchmarks (issue 10) on the seed paper's Sec. 6.1 stroke: a replan from
+//! Replanning benchmarks on the seed paper's Sec. 6.1 stroke: a replan from
 //! the commanded state along the first plan, with a refined ball estimate handed over by
 //! the estimator at the replan time, warm-started (the previous `v⁺` corrected by the
 //! previous landing sensitivity, and the previous BVP unknowns) and cold; the warm start
@@ -17,9 +17,10 @@
 use std::hint::black_box;
 
 use ball_dynamics::{BallState, FlightOptions};
+use batting_format::Scenario;
 use batting_planner::replan::{ReplanOptions, Replanned, Replanner, WarmGuess};
-use batting_planner::scenario::{BallSource, PaddleStart};
-use batting_planner::{Plan, PlanRequest, Scenario, plan};
+use batting_planner::request::{BallSource, PaddleStart};
+use batting_planner::{Plan, PlanRequest, plan};
 use divan::Bencher;
 use nalgebra::Vector3;
 

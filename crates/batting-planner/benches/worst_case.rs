@@ -1,4 +1,4 @@
-//! Worst-case plan time (issue 9): 10,000 random *physical* scenarios, each planned three
+//! Worst-case plan time: 10,000 random *physical* scenarios, each planned three
 //! times and timed with `Instant` around the whole `plan` call; prints the p50, p99, p99.9
 //! and maximum of the first runs, and of the fastest run of each plan (its own cost) over
 //! all plans, the `Ok` ones and the failures; the outcome counts; the slowest scenario
@@ -18,8 +18,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use batting_planner::scenario::{BallInput, ImpactSpec, PaddleInput, SpinYz, TargetSpec};
-use batting_planner::{Scenario, plan};
+use batting_format::Scenario;
+use batting_format::scenario::{BallInput, ImpactSpec, PaddleInput, SpinYz, TargetSpec};
+use batting_planner::plan;
 use nalgebra::{Rotation3, Unit, Vector3};
 
 /// SplitMix64 (Steele, Lea & Flood 2014).

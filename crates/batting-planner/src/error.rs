@@ -1,5 +1,7 @@
 //! The planner's errors: its own, and each layer's lifted with `#[from]`.
 
+use crate::outcome::{LimitedQuantity, UnreturnableReason};
+
 /// Everything that can go wrong between a scenario and a plan or a simulation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -29,12 +31,12 @@ pub enum Error {
         /// How deep the ball would overlap the disc at its worst sample, m.
         penetration: f64,
     },
-    /// The incoming ball cannot be struck under the impact selection's rules (issue 7): it
+    /// The incoming ball cannot be struck under the impact selection's rules: it
     /// hits the net, misses the table, bounces twice on our half, ...
     #[error("unreturnable ball: {reason}")]
     Unreturnable {
         /// Why, with the time and place.
-        reason: crate::impact::UnreturnableReason,
+        reason: UnreturnableReason,
     },
     /// The plan exceeds one of the scenario's `paddle_limits`.
     #[error(
@@ -44,7 +46,7 @@ pub enum Error {
     )]
     Infeasible {
         /// Which quantity.
-        quantity: crate::impact::LimitedQuantity,
+        quantity: LimitedQuantity,
         /// Its peak over the commanded motion up to t_i + δ (unit of the quantity).
         peak: f64,
         /// The limit (same unit).
@@ -75,4 +77,10 @@ pub enum Error {
     /// The integrator failed.
     #[error("integration: {0}")]
     Integration(#[from] rk45::Error),
+}
+
+impl From<UnreturnableReason> for Error {
+    fn from(reason: UnreturnableReason) -> Self {
+        Error::Unreturnable { reason }
+    }
 }

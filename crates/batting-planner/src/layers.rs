@@ -8,7 +8,7 @@ use crate::Error;
 use crate::params::PlannerParameters;
 
 /// Eq. (7) on a track: the fitted state at the last measurement, and the state at t_i.
-pub(crate) fn forward_track(
+pub fn forward_track(
     params: &ball_dynamics::Parameters,
     points: &[aero_solve::Measurement],
     spin: Vector3<f64>,
@@ -20,7 +20,7 @@ pub(crate) fn forward_track(
 }
 
 /// The track fit alone: the fitted state at the last measurement, on the track's clock.
-pub(crate) fn fit_track(
+pub fn fit_track(
     params: &ball_dynamics::Parameters,
     points: &[aero_solve::Measurement],
     spin: Vector3<f64>,
@@ -31,7 +31,7 @@ pub(crate) fn fit_track(
 
 /// [`fit_track`] warm-started from a guess of the state at the last measurement time
 /// (`aero_solve::TrackOptions::initial_guess`).
-pub(crate) fn fit_track_from(
+pub fn fit_track_from(
     params: &ball_dynamics::Parameters,
     points: &[aero_solve::Measurement],
     spin: Vector3<f64>,
@@ -47,11 +47,12 @@ pub(crate) fn fit_track_from(
 }
 
 /// The track fit's options for measurement noise (m, m/s).
-pub(crate) fn track_options(sigmas: (f64, f64)) -> aero_solve::TrackOptions {
+pub fn track_options(sigmas: (f64, f64)) -> aero_solve::TrackOptions {
     aero_solve::TrackOptions::new(sigmas.0, sigmas.1)
 }
 
-pub(crate) fn request(
+/// The backward solution's request (eq. 8) for the ball in `impact` and the wanted return.
+pub fn request(
     impact: &BallState,
     target: &Vector3<f64>,
     flight_time: f64,
@@ -72,19 +73,19 @@ pub(crate) fn request(
 /// ball is after the flight time, and the crossings of the net plane and of the target's
 /// height along the way, so that the plan's return check need not fly it again.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct FlownReturn {
+pub struct FlownReturn {
     /// The flight time T, s.
-    pub(crate) flight_time: f64,
+    pub flight_time: f64,
     /// The ball after T.
-    pub(crate) end: BallState,
+    pub end: BallState,
     /// Its crossings (times since the impact) of `return_watch`.
-    pub(crate) crossings: aero_solve::flight::Crossings,
+    pub crossings: aero_solve::flight::Crossings,
 }
 
 /// What the return check needs from the backward solution's flight: the first rising
 /// crossing of the net plane (watched only from our side, as `planner::predict_return`
 /// does) and the first descent through the target's height.
-pub(crate) fn return_watch(impact: &BallState, target: &Vector3<f64>) -> aero_solve::flight::Watch {
+pub fn return_watch(impact: &BallState, target: &Vector3<f64>) -> aero_solve::flight::Watch {
     aero_solve::flight::Watch {
         plane_x: (impact.position.x < ball_dynamics::table::NET_X)
             .then_some(ball_dynamics::table::NET_X),
@@ -93,7 +94,7 @@ pub(crate) fn return_watch(impact: &BallState, target: &Vector3<f64>) -> aero_so
 }
 
 /// Liu et al. (2012): v⁺ from the closed form of model (6).
-pub(crate) fn backward_liu(
+pub fn backward_liu(
     p: &PlannerParameters,
     impact: &BallState,
     target: &Vector3<f64>,

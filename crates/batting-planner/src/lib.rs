@@ -11,41 +11,39 @@
 //! 4. the paddle's minimum-acceleration trajectory on SE(3), eqs. (12)-(16), over
 //!    [0, t_i − ε], then the stroke timing of Sec. 6.3 (`se3-geodesic`, [`stroke`]).
 //!
-//! The impact is chosen by [`impact`] (issue 7): at the paper's fixed t_i, at the first
+//! The impact is chosen by [`impact`]: at the paper's fixed t_i, at the first
 //! crossing of a plane x = const, or inside a workspace box where an objective of the stroke
 //! is least — on the incoming ball's hybrid path through its table bounces
 //! (`ball-dynamics`), with a typed reason when the ball cannot be returned (net, missed
 //! table, two bounces on our half, ...) and optional paddle limits.
 //!
 //! The plan checks itself (its predicted return in the full model, and no early contact of
-//! the paddle with the incoming ball), and [`simulate()`] flies the ball (through its bounces)
-//! against the commanded paddle motion to measure what the paper's tables measure.
-//! [`batch`] plans and simulates many balls (the library side of `batting batch`).
+//! the paddle with the incoming ball). [`Replanner`](replan::Replanner) replans the stroke from
+//! the commanded paddle state as new measurements arrive.
 //!
-//! Scenario and output types ([`scenario`], [`output`]) are a public interface: SI units,
-//! the paper's world frame, the paddle's angular velocity in its body frame.
+//! This crate is the pipeline only: no file format, no plotting, no study. The scenario file
+//! and the JSON outputs are `batting-format`; the closed-loop simulator and the studies are
+//! `batting-sim`; the figures are `batting-figures`. With the optional `serde` feature the
+//! request's value enums derive `Serialize`/`Deserialize` (and, with `schemars`, `JsonSchema`).
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
-pub mod batch;
 pub mod contact;
 mod error;
 pub mod impact;
-mod layers;
-pub mod output;
+pub mod layers;
+pub mod limits;
+mod outcome;
 pub mod params;
+pub mod plan;
 pub mod planner;
-pub mod scenario;
-pub mod simulate;
+pub mod replan;
+pub mod request;
+pub mod stages;
 pub mod stroke;
 
 pub use error::Error;
 pub use params::PlannerParameters;
-pub use planner::{Plan, plan};
-pub use scenario::{PlanRequest, Scenario};
-pub use simulate::{SimulationReport, simulate};
-#[cfg(feature = "figures")]
-pub mod figures;
-pub mod replan;
-pub mod replan_sim;
-pub mod robustness;
+pub use plan::Plan;
+pub use planner::plan;
+pub use request::PlanRequest;

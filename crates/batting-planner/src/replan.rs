@@ -1,4 +1,4 @@
-//! Replanning mid-stroke (issue 10): a new plan from the paddle's commanded state at the
+//! Replanning mid-stroke: a new plan from the paddle's commanded state at the
 //! current time along the previous plan, to the impact a new ball estimate implies.
 //!
 //! At `t_now < t_i − ε` the vision system has a better estimate of the ball. The new plan
@@ -51,28 +51,21 @@ use std::time::Instant;
 
 use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::{BallState, FlightOptions};
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use se3_geodesic::{BoundaryState, ShootingGuess, SolverUsed};
+use nalgebra::Vector3;
+use se3_geodesic::{BoundaryState, SolverUsed};
 
 use crate::Error;
 use crate::contact::{self, Clearance};
 use crate::impact::{self, ImpactSelection};
+use crate::limits::HORIZON;
 use crate::params::PlannerParameters;
-use crate::planner::{
-    ImpactPlan, PaddleAtImpact, Plan, StageTimes, Stroke, StrokeStart, check_above_floor,
-    check_plan, known_ball, stroke_from,
+use crate::plan::{ImpactPlan, PaddleAtImpact, Plan, StageTimes};
+use crate::request::{PaddleStart, PlanRequest};
+pub use crate::stages::{CONTINUITY_TOLERANCE, LandingSensitivity, WarmGuess};
+use crate::stages::{
+    Stroke, StrokeStart, check_above_floor, check_plan, known_ball, micros, stroke_from,
 };
-use crate::scenario::{PaddleStart, PlanRequest};
 use crate::stroke::{PaddleMotion, PaddlePose};
-
-/// How closely a replan's commanded motion continues the previous one at `t_now`: the
-/// position (m), velocity (m/s), orientation (rad) and body angular velocity (rad/s)
-/// differ by at most this. The shooting and collocation paths store the start state
-/// itself (their first node), the translation is the Hermite cubic through it, so only
-/// rounding separates them (≈ 1e-15 at the paddle's scales); the closed form accepts
-/// start rates up to `se3_geodesic::Options::boundary_tol` = 1e-11 rad/s off its axis,
-/// so a closed-form replan that misses this is planned again by shooting.
-pub const CONTINUITY_TOLERANCE: f64 = 1e-12;
 
 /// Settings of a replan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,41 +80,6 @@ impl Default for ReplanOptions {
     fn default() -> Self {
         Self { warm_start: true }
     }
-}
-
-/// Warm starts of the iterative layers.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct WarmGuess {
-    /// The backward solution's initial `v⁺`, m/s (`None`: Liu's closed form).
-    pub velocity_after: Option<Vector3<f64>>,
-    /// The shooting's unknowns at the new start (`None`: the cold guess).
-    pub shooting: Option<ShootingGuess>,
-    /// The landing's sensitivity at `velocity_after`, to correct it for the new impact
-    /// point and target before the backward solution starts (`None`: start from
-    /// `velocity_after` itself).
-    pub landing: Option<LandingSensitivity>,
-}
-
-/// The landing's sensitivity at a backward solution, for the first-order correction of
-/// its `v⁺` to a moved impact point and target.
-///
-/// The flight (1)-(3) has no position-dependent force, so moving the impact point by `Δp`
-/// moves the landing point by exactly `Δp` (for the same `v⁺`, `ω⁺`). To land on a target
-/// moved by `Δd` from an impact point moved by `Δp`, `v⁺` must change by
-/// `J⁻¹ (Δd − Δp)` to first order, `J = ∂p(T)/∂v⁺` (the spin rule included). With the
-/// corrected guess the miss is second order in `Δv⁺`, plus the landing's change through
-/// `ω_x⁺(v⁻)` when `v⁻` changes: one Newton step then lands where two were needed from the
-/// previous `v⁺` (millimetre changes of the estimate).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LandingSensitivity {
-    /// `J = ∂p(T)/∂v⁺` at (one Newton step from) the solution, s.
-    pub jacobian: Matrix3<f64>,
-    /// The solution's impact point `p_B^i`, m.
-    pub impact_position: Vector3<f64>,
-    /// Its target, m.
-    pub target: Vector3<f64>,
-    /// Its flight time, s (the correction applies only to the same flight time).
-    pub flight_time: f64,
 }
 
 /// What the iterative layers of a (re)plan did.
@@ -293,28 +251,6 @@ fn start_of(pose: &PaddlePose) -> BoundaryState {
     }
 }
 
-fn micros(since: Instant) -> f64 {
-    since.elapsed().as_secs_f64() * 1e6
-}
-
-/// The largest difference between a trajectory's state at its start and `start`: position
-/// (m), velocity (m/s), orientation angle (rad), angular velocity (rad/s).
-pub fn start_mismatch(
-    traj: &se3_geodesic::Trajectory,
-    start: &BoundaryState,
-) -> Result<f64, Error> {
-    let s = traj.eval(traj.t_a())?;
-    let qa = UnitQuaternion::from_rotation_matrix(&s.orientation);
-    let qb = UnitQuaternion::from_rotation_matrix(&start.orientation);
-    let d = qa.inverse() * qb;
-    let angle = 2.0 * d.imag().norm().atan2(d.w.abs());
-    Ok((s.position - start.position)
-        .amax()
-        .max((s.velocity - start.velocity).amax())
-        .max(angle)
-        .max((s.angular_velocity - start.angular_velocity).amax()))
-}
-
 /// The ball's known start and, for a track with the fixed-time selection, the fit flown to
 /// t_i directly (as `planner::plan` does); an estimate, if given, instead.
 fn forward(
@@ -349,7 +285,7 @@ impl Replanner {
         let horizon = match (req.impact, previous_impact_time) {
             (ImpactSelection::Time, _) => req.impact_time,
             (ImpactSelection::Workspace(_), Some(t)) => t,
-            _ => ball_start.0 + impact::PREDICTION_HORIZON,
+            _ => ball_start.0 + HORIZON,
         };
         if horizon <= earliest {
             return Err(too_late(t_now, horizon, p.epsilon));

@@ -1,5 +1,5 @@
 #![allow(dead_code, missing_docs)]
-use batting_planner::Scenario;
+use batting_format::Scenario;
 use nalgebra::Vector3;
 
 pub fn shared_text(name: &str) -> String {

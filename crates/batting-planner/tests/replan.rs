@@ -1,4 +1,4 @@
-//! Replanning (issue 10): an unchanged estimate reproduces the plan; the commanded motion is
+//! Replanning: an unchanged estimate reproduces the plan; the commanded motion is
 //! continuous through every replan; warm and cold replans agree; bad calls are typed errors.
 mod common;
 
@@ -8,7 +8,7 @@ use ball_dynamics::{BallState, FlightOptions};
 use batting_planner::replan::{
     CONTINUITY_TOLERANCE, ReplanOptions, Replanner, WarmGuess, plan_from, replan, replan_with,
 };
-use batting_planner::scenario::{BallSource, PaddleStart};
+use batting_planner::request::{BallSource, PaddleStart};
 use batting_planner::stroke::PaddlePose;
 use batting_planner::{Error, Plan, PlanRequest, plan};
 use common::scenario;

@@ -4,8 +4,8 @@
 mod common;
 use ball_dynamics::{BallState, FlightOptions};
 use batting_planner::plan;
-use batting_planner::planner::predict_return;
-use batting_planner::scenario::Method;
+use batting_planner::request::Method;
+use batting_planner::stages::predict_return;
 use common::*;
 use nalgebra::Vector3;
 

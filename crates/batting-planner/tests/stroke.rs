@@ -68,7 +68,7 @@ fn a_paddle_parked_in_the_balls_path_is_early_contact() {
     let mut sc = scenario("paper-6-1.json");
     let req0 = sc.to_request().unwrap();
     let ball = match &req0.ball {
-        batting_planner::scenario::BallSource::State(s) => *s,
+        batting_planner::request::BallSource::State(s) => *s,
         _ => unreachable!(),
     };
     let (mid, _) = ball_dynamics::propagate(
@@ -78,7 +78,7 @@ fn a_paddle_parked_in_the_balls_path_is_early_contact() {
         &ball_dynamics::FlightOptions::planning(),
     )
     .unwrap();
-    sc.paddle = Some(batting_planner::scenario::PaddleInput {
+    sc.paddle = Some(batting_format::scenario::PaddleInput {
         position: [mid.position.x, mid.position.y, mid.position.z],
         orientation: [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]],
         velocity: [0.0; 3],

@@ -7,7 +7,7 @@
 use divan::{AllocProfiler, Bencher, black_box};
 use nalgebra::Vector3;
 use reset_map::{
-    BallState, InverseRequest, PaddleParameters, PaddleState, forward, inverse,
+    BallTwist, InverseRequest, PaddleParameters, PaddleState, forward, inverse,
     post_impact_spin_x_gradient,
 };
 
@@ -41,7 +41,7 @@ fn forward_sec_6_1(bencher: Bencher) {
     let params = PaddleParameters::serra2016();
     let req = request();
     let sol = inverse(&params, &req).expect("Sec. 6.1 is reachable");
-    let before = BallState {
+    let before = BallTwist {
         velocity: req.velocity_before,
         spin: req.spin_before,
     };

@@ -13,10 +13,10 @@ use crate::{Error, PaddleParameters};
 /// relative order.
 pub const ORTHONORMALITY_TOLERANCE: f64 = 1e-9;
 
-/// Velocity and spin of the ball at one instant (just before or just after the impact),
-/// in the world frame Σ_W.
+/// The ball's twist: its velocity and spin at one instant (just before or just after the
+/// impact), in the world frame Σ_W (the ball's position plays no part in the reset map).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BallState {
+pub struct BallTwist {
     /// Ball velocity `v_B` (m/s).
     pub velocity: Vector3<f64>,
     /// Ball spin (angular velocity) `ω_B` (rad/s).
@@ -81,9 +81,9 @@ pub(crate) fn check_orientation(r: &Matrix3<f64>) -> Result<(), Error> {
 /// [`Error::NonFiniteResult`] on overflow.
 pub fn forward(
     params: &PaddleParameters,
-    before: &BallState,
+    before: &BallTwist,
     paddle: &PaddleState,
-) -> Result<BallState, Error> {
+) -> Result<BallTwist, Error> {
     params.validate()?;
     check_finite_vector("before.velocity", &before.velocity)?;
     check_finite_vector("before.spin", &before.spin)?;
@@ -126,15 +126,15 @@ pub fn forward(
             quantity: "spin after",
         });
     }
-    Ok(BallState { velocity, spin })
+    Ok(BallTwist { velocity, spin })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn ball() -> BallState {
-        BallState {
+    fn ball() -> BallTwist {
+        BallTwist {
             velocity: Vector3::new(-3.0, 0.2, -2.0),
             spin: Vector3::new(10.0, 150.0, -20.0),
         }
@@ -154,7 +154,7 @@ mod tests {
         let p = PaddleParameters::serra2016();
         let after = forward(
             &p,
-            &BallState {
+            &BallTwist {
                 velocity: Vector3::new(0.0, 0.0, -2.0),
                 spin: Vector3::zeros(),
             },
@@ -177,7 +177,7 @@ mod tests {
         let (e_v, e_r, e_w, r) = (p.e_v, p.e_r, p.e_w, p.r);
         let after = forward(
             &p,
-            &BallState {
+            &BallTwist {
                 velocity: Vector3::new(1.0, 0.0, -2.0),
                 spin: Vector3::new(0.0, 10.0, 3.0),
             },
@@ -251,7 +251,7 @@ mod tests {
             Err(Error::InvalidParameter { name: "e_r", .. })
         ));
         // Grazing (n·(v⁻ − v_P) = 0) is no impact.
-        let grazing = BallState {
+        let grazing = BallTwist {
             velocity: Vector3::new(1.0, 2.0, 0.0),
             spin: Vector3::zeros(),
         };

@@ -12,7 +12,7 @@
 //!   ```
 //!
 //!   with the normal entry of `A_vv` equal to `−e_r` (the paper prints it without the
-//!   sign; `/work/shared/reference/parameters.md` explains why the sign is needed).
+//!   sign; `../shared/reference/parameters.md` explains why the sign is needed).
 //! - [`inverse`]: `(v⁻, ω⁻, v⁺, ω_y⁺, ω_z⁺)` ↦ the paddle normal `n`, the YX Euler angles
 //!   `(θ, φ)` with `R_P = R_Y(θ) R_X(φ)` (eq. 9b), the paddle velocity `v_P` (eq. 9a) and
 //!   the full spin `ω⁺`, whose x component follows from `Δvᵀ Δω = 0` (Sec. 6.1).
@@ -28,7 +28,7 @@
 //!
 //! ```
 //! use nalgebra::{Rotation3, Vector3};
-//! use reset_map::{forward, inverse, BallState, InverseRequest, PaddleParameters, PaddleState};
+//! use reset_map::{forward, inverse, BallTwist, InverseRequest, PaddleParameters, PaddleState};
 //!
 //! let params = PaddleParameters::serra2016();
 //! // Seed paper, Sec. 6.1.
@@ -45,7 +45,7 @@
 //! // The forward map of that paddle gives back the wanted velocity and spin.
 //! let after = forward(
 //!     &params,
-//!     &BallState { velocity: request.velocity_before, spin: request.spin_before },
+//!     &BallTwist { velocity: request.velocity_before, spin: request.spin_before },
 //!     &PaddleState { orientation: paddle.orientation, velocity: paddle.velocity },
 //! )?;
 //! assert!((after.velocity - request.velocity_after).amax() < 1e-12);
@@ -139,7 +139,7 @@ mod parameters;
 mod spin_rule;
 
 pub use error::Error;
-pub use forward::{BallState, ORTHONORMALITY_TOLERANCE, PaddleState, forward};
+pub use forward::{BallTwist, ORTHONORMALITY_TOLERANCE, PaddleState, forward};
 pub use inverse::{InverseRequest, PaddleSolution, inverse};
 pub use parameters::PaddleParameters;
 pub use spin_rule::{SpinXGradient, post_impact_spin_x, post_impact_spin_x_gradient};

@@ -25,7 +25,7 @@ pub struct PaddleParameters {
 }
 
 impl PaddleParameters {
-    /// The values of `/work/shared/reference/parameters.md` ("Ball and paddle"), recovered
+    /// The values of `../shared/reference/parameters.md` ("Ball and paddle"), recovered
     /// from the seed paper's Sec. 6.1 worked example because its Table 1 is lost:
     /// `e_v = 0.615`, `e_r = 0.73`, `e_w = 2570.1 1/m²`, `r = 0.02 m`
     /// (so `e_c = e_w r / e_v = 83.5805 1/m`).

@@ -22,7 +22,7 @@ use std::cell::Cell;
 use common::{CASES, request_with_reach, rotation_yx, runner};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
-use reset_map::{BallState, InverseRequest, PaddleParameters, PaddleState, forward, inverse};
+use reset_map::{BallTwist, InverseRequest, PaddleParameters, PaddleState, forward, inverse};
 
 const TOL: f64 = 1e-9;
 
@@ -179,7 +179,7 @@ fn printed_equation_9a_does_not_invert_the_map() {
     eprintln!("printed eq. (9a) moves v_P by {shift:e} m/s");
     assert!(shift > 1e-4 && shift < 2e-4, "shift {shift:e}");
 
-    let before = BallState {
+    let before = BallTwist {
         velocity: req.velocity_before,
         spin: req.spin_before,
     };

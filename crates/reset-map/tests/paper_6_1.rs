@@ -10,7 +10,7 @@
 //! worth up to 1.2e-3 m/s).
 
 use nalgebra::{Matrix3, Vector3};
-use reset_map::{BallState, InverseRequest, PaddleParameters, PaddleState, forward, inverse};
+use reset_map::{BallTwist, InverseRequest, PaddleParameters, PaddleState, forward, inverse};
 use serde_json::Value;
 
 const TOL: f64 = 5e-4;
@@ -73,7 +73,7 @@ fn inverse_reproduces_the_printed_paddle() {
     // And the forward map of that paddle returns the printed v⁺ (to rounding).
     let after = forward(
         &p,
-        &BallState {
+        &BallTwist {
             velocity: req.velocity_before,
             spin: req.spin_before,
         },

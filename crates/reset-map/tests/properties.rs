@@ -30,7 +30,7 @@ use common::{CASES, physical_impact, request_with_reach, rotation_yx, runner, ve
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 use reset_map::{
-    BallState, Error, InverseRequest, PaddleParameters, PaddleState, forward, inverse,
+    BallTwist, Error, InverseRequest, PaddleParameters, PaddleState, forward, inverse,
     post_impact_spin_x, post_impact_spin_x_gradient,
 };
 
@@ -49,7 +49,7 @@ fn spin_scale(
     p.e_c() * v_scale + w_minus.norm() + w_plus.norm()
 }
 
-fn request_from(before: &BallState, after: &BallState) -> InverseRequest {
+fn request_from(before: &BallTwist, after: &BallTwist) -> InverseRequest {
     InverseRequest {
         velocity_before: before.velocity,
         spin_before: before.spin,
@@ -121,7 +121,7 @@ fn forward_of_inverse_reproduces_the_request() {
             );
             prop_assume!(v <= 20.0 * dv.norm());
 
-            let before = BallState {
+            let before = BallTwist {
                 velocity: req.velocity_before,
                 spin: req.spin_before,
             };

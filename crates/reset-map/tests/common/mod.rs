@@ -4,7 +4,7 @@
 use nalgebra::{Rotation3, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence, RngAlgorithm, RngSeed, TestRunner};
-use reset_map::{BallState, InverseRequest, PaddleParameters, PaddleState};
+use reset_map::{BallTwist, InverseRequest, PaddleParameters, PaddleState};
 use std::f64::consts::PI;
 
 /// Cases per property: modest, so the suite stays fast on two cores (brief).
@@ -44,7 +44,7 @@ pub fn rotation_yx(theta: f64, phi: f64) -> Rotation3<f64> {
 /// normal flipped to face the ball (`n·(v⁻ − v_P) < 0`), any rotation about the normal.
 #[derive(Debug, Clone)]
 pub struct Impact {
-    pub before: BallState,
+    pub before: BallTwist,
     pub paddle: PaddleState,
 }
 
@@ -83,7 +83,7 @@ pub fn physical_impact() -> impl Strategy<Value = Impact> {
             }
             let orientation = orientation * Rotation3::from_axis_angle(&Vector3::z_axis(), psi);
             Impact {
-                before: BallState {
+                before: BallTwist {
                     velocity: v,
                     spin: w,
                 },

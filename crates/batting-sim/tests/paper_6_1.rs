@@ -1,7 +1,8 @@
 //! The seed paper's Sec. 6.1 worked example through the whole planner and the simulator.
 mod common;
-use batting_planner::scenario::ContactModel;
-use batting_planner::{plan, simulate};
+use batting_planner::plan;
+use batting_planner::request::ContactModel;
+use batting_sim::simulate;
 use common::*;
 
 #[test]

@@ -3,7 +3,7 @@
 //!
 //! Each ball is an incoming ball at t = 0 ([`BallRecord`]), read from a JSON array in our
 //! frame or in the frame of the DeepMind serves data set ([`Frame`], [`parse_balls`]). For
-//! each, [`run_ball`] plans the stroke ([`crate::plan`] with the batch's [`BatchConfig`]),
+//! each, [`run_ball`] plans the stroke ([`batting_planner::plan`] with the batch's [`BatchConfig`]),
 //! simulates it ([`crate::simulate()`]) and reports the outcome ([`BallResult`]);
 //! [`summarize`] counts the outcomes and the plan times. Nothing here runs in parallel or
 //! draws progress: the caller maps [`run_ball`] over the records however it likes (the
@@ -17,12 +17,13 @@ use ball_dynamics::BallState;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::impact::{ImpactSelection, PaddleLimits};
-use crate::output::ImpactOut;
-use crate::params::PlannerParameters;
-use crate::scenario::{BallSource, ContactModel, Method, PaddleStart, PlanRequest};
-use crate::simulate::Outcome;
-use crate::{Error, plan, simulate};
+use batting_format::output::ImpactOut;
+use batting_planner::impact::{ImpactSelection, PaddleLimits};
+use batting_planner::params::PlannerParameters;
+use batting_planner::request::{BallSource, ContactModel, Method, PaddleStart, PlanRequest};
+use batting_planner::{Error, plan};
+
+use crate::simulate::{Outcome, simulate};
 
 /// The frame of the input records.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -163,7 +164,7 @@ pub fn parse_balls(text: &str, frame: Frame) -> Result<Vec<BallRecord>, Error> {
     Ok(out)
 }
 
-/// Default target flight time, s (issue 7).
+/// Default target flight time, s.
 pub const DEFAULT_FLIGHT_TIME: f64 = 0.6;
 
 /// The default target: the centre of the opponent's court, `(2.055, 0.7625)` m (x halfway
@@ -283,7 +284,7 @@ pub struct BallResult {
     #[serde(skip)]
     pub landing_position: Option<[f64; 3]>,
     /// A stable code of the reason, for counting (not in the JSON): an
-    /// [`crate::impact::UnreturnableReason::code`], a limit's key, or a failure's kind.
+    /// [`batting_planner::impact::UnreturnableReason::code`], a limit's key, or a failure's kind.
     #[serde(skip)]
     pub reason_code: Option<&'static str>,
 }

@@ -20,6 +20,8 @@
 //! The data of each panel ([`StrokeRun::ball_samples`], [`StrokeRun::paddle_samples`],
 //! [`paddle_history`]) is computed apart from the drawing, so that it can be checked.
 //! Figures allocate freely: they are outside the planning path.
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 use std::path::{Path, PathBuf};
 
@@ -29,10 +31,12 @@ use plotters::coord::Shift;
 use plotters::element::ComposedElement;
 use plotters::prelude::*;
 
-use crate::contact::BallPath;
-use crate::scenario::{BallInput, ImpactSpec, Method, SpinYz, TargetSpec};
-use crate::simulate::{Outcome, SimulationReport};
-use crate::{Error, Plan, PlanRequest, PlannerParameters, Scenario, plan, simulate};
+use batting_format::Scenario;
+use batting_format::output::COMMAND_TAIL;
+use batting_format::scenario::{BallInput, ImpactSpec, Method, SpinYz, TargetSpec};
+use batting_planner::contact::BallPath;
+use batting_planner::{Error, Plan, PlanRequest, PlannerParameters, plan};
+use batting_sim::simulate::{Outcome, SimulationReport, simulate};
 
 /// What can go wrong while making a figure.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -184,11 +188,11 @@ impl StrokeRun {
     }
 
     /// The commanded paddle centre over the whole command, from t = 0 to
-    /// t_i + δ + [`COMMAND_TAIL`](crate::output::COMMAND_TAIL), with the arc's end and the
+    /// t_i + δ + [`COMMAND_TAIL`], with the arc's end and the
     /// impact included exactly.
     pub fn paddle_samples(&self) -> Result<Vec<(f64, Vector3<f64>)>, FigureError> {
         let m = &self.plan.motion;
-        let t1 = m.impact_time + m.delta + crate::output::COMMAND_TAIL;
+        let t1 = m.impact_time + m.delta + COMMAND_TAIL;
         times(m.trajectory.t_a(), t1, &[m.arc_end(), m.impact_time])?
             .into_iter()
             .map(|t| Ok((t, m.eval(t)?.position)))
@@ -252,7 +256,7 @@ pub fn paddle_history(plan: &Plan) -> Result<PaddleHistory, FigureError> {
     let m = &plan.motion;
     let traj = &m.trajectory;
     let (ta, tb) = (traj.t_a(), traj.t_b());
-    let t1 = m.impact_time + m.delta + crate::output::COMMAND_TAIL;
+    let t1 = m.impact_time + m.delta + COMMAND_TAIL;
     let time = times(ta, t1, &[tb, m.impact_time])?;
     let mut speed = Vec::with_capacity(time.len());
     let mut angular_speed = Vec::with_capacity(time.len());

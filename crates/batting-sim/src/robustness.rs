@@ -1,4 +1,4 @@
-//! Robustness of a plan to what the planner is told (issue 9): a Monte Carlo study over
+//! Robustness of a plan to what the planner is told: a Monte Carlo study over
 //! perturbed beliefs.
 //!
 //! The planner plans from what it believes: the incoming ball's state and the model's
@@ -13,7 +13,7 @@
 //!   restitutions: the paddle's normal e_r (eq. 5) and the table's e_t, each by its own
 //!   1 + σ_rest z;
 //!
-//! the stroke is planned from the belief ([`crate::plan`]), and the truth is simulated: the
+//! the stroke is planned from the belief ([`batting_planner::plan`]), and the truth is simulated: the
 //! TRUE ball under the TRUE parameters meets the paddle motion planned from the belief
 //! ([`simulate_truth`]). Each trial ends returned (with its landing point), missed (the
 //! ball never meets the paddle's face), or failed (the plan, or the simulation, errored;
@@ -35,12 +35,13 @@ use nalgebra::Vector3;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{BallSource, ContactModel, Method, PlanRequest};
-use crate::simulate::{Outcome, SimulationReport};
-use crate::{Error, Plan, plan, simulate};
+use batting_planner::request::{BallSource, ContactModel, Method, PlanRequest};
+use batting_planner::{Error, Plan, plan};
+
+use crate::simulate::{Outcome, SimulationReport, simulate};
 
 /// The issue's default σ of the ball position, per component, m (2 mm: a stereo
-/// high-speed camera; also the track noise default, [`crate::scenario::DEFAULT_POSITION_SIGMA`]).
+/// high-speed camera; also the track noise default, [`batting_format::scenario::DEFAULT_POSITION_SIGMA`]).
 pub const DEFAULT_SIGMA_POSITION: f64 = 0.002;
 /// The issue's default σ of the ball velocity, per component, m/s.
 pub const DEFAULT_SIGMA_VELOCITY: f64 = 0.05;

@@ -6,13 +6,20 @@
 //! clock of the track's timestamps). Unknown fields are rejected, so a typo never falls back
 //! silently to a default.
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::Vector3;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::Error;
-use crate::impact::{ImpactSelection, PaddleLimits, Workspace};
-use crate::params::{ParameterOverrides, PlannerParameters};
+use batting_planner::Error;
+use batting_planner::impact::{DEFAULT_Z_MIN, ImpactSelection, PaddleLimits, Workspace};
+use batting_planner::limits::HORIZON;
+use batting_planner::params::PlannerParameters;
+use batting_planner::request::{
+    BallSource, MAX_TRACK_LEN, PaddleStart, PlanRequest, orientation_from_rows,
+};
+pub use batting_planner::request::{ContactModel, Method, Objective};
+
+use crate::overrides::ParameterOverrides;
 
 /// A planning scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -149,18 +156,6 @@ pub struct WorkspaceSpec {
     pub objective: Option<Objective>,
 }
 
-/// What the workspace selection minimises over the admissible impact times.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
-pub enum Objective {
-    /// The paddle trajectory's cost J, eq. (12).
-    #[default]
-    #[serde(rename = "cost")]
-    Cost,
-    /// The paddle's peak speed over its motion to the impact, m/s.
-    #[serde(rename = "peak_speed")]
-    PeakSpeed,
-}
-
 /// Limits of the paddle's motion; a plan that exceeds one is an infeasible-plan error. Each
 /// is optional (absent: unlimited) and, if given, finite and > 0.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
@@ -217,42 +212,6 @@ pub struct PaddleInput {
     pub angular_velocity: [f64; 3],
 }
 
-/// Where the paddle is put at the impact.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
-pub enum ContactModel {
-    /// The paddle plane touches the ball at t_i: p_P^i = p_B^i − r n.
-    #[default]
-    #[serde(rename = "radius-aware")]
-    RadiusAware,
-    /// The paper's: p_P^i = p_B^i (the ball meets the paddle before its centre reaches the
-    /// planned point, by about r over the approach speed).
-    #[serde(rename = "paper")]
-    Paper,
-}
-
-/// How the post-impact velocity is found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, Default)]
-pub enum Method {
-    /// The paper's: least squares over the full aerodynamic model, eq. (8).
-    #[default]
-    #[serde(rename = "full")]
-    Full,
-    /// Liu et al. (2012): the closed form of the simplified model (6) (the tables' row A).
-    #[serde(rename = "liu")]
-    Liu,
-}
-
-/// The longest flight time after the impact the planner accepts, s: the plan's predicted
-/// return looks this far ahead (`planner::predict_return`), and a return takes well under
-/// a second.
-pub const MAX_FLIGHT_TIME: f64 = 3.0;
-
-/// Tolerance on ‖RᵀR − I‖_F within which an orientation is re-orthonormalised.
-pub const ORIENTATION_TOLERANCE: f64 = 1e-3;
-
-/// The largest track the planner accepts (measurements). Bounds the track fit's work.
-pub const MAX_TRACK_LEN: usize = aero_solve::MAX_TRACK_LEN;
-
 impl Scenario {
     /// Parses a JSON scenario.
     pub fn from_json(text: &str) -> Result<Self, Error> {
@@ -295,117 +254,6 @@ fn finite(x: f64, field: &'static str) -> Result<f64, Error> {
             reason: format!("{x} is not a finite number"),
         })
     }
-}
-
-/// Re-orthonormalises a near-rotation, or says how far it is from one.
-pub fn orientation_from_rows(
-    rows: &[[f64; 3]; 3],
-    field: &'static str,
-) -> Result<Rotation3<f64>, Error> {
-    let mut m = Matrix3::zeros();
-    for i in 0..3 {
-        for j in 0..3 {
-            let x = rows[i][j];
-            if !x.is_finite() {
-                return Err(Error::InvalidField {
-                    field,
-                    reason: format!("entry ({i}, {j}) is {x}, not a finite number"),
-                });
-            }
-            m[(i, j)] = x;
-        }
-    }
-    let dev = (m.transpose() * m - Matrix3::identity()).norm();
-    let det = m.determinant();
-    if !(dev <= ORIENTATION_TOLERANCE && det > 0.0) {
-        return Err(Error::InvalidField {
-            field,
-            reason: format!(
-                "not a rotation: |RᵀR − I| = {dev:.3e} (tolerance {ORIENTATION_TOLERANCE:e}), det = {det:.6}"
-            ),
-        });
-    }
-    // The nearest rotation in the Frobenius norm is the orthogonal polar factor; a few
-    // Newton iterations X <- (X + X^-T) / 2 converge quadratically from within 1e-3.
-    let mut x = m;
-    for _ in 0..8 {
-        let Some(inv) = x.try_inverse() else { break };
-        x = 0.5 * (x + inv.transpose());
-    }
-    Ok(Rotation3::from_matrix_unchecked(x))
-}
-
-/// The incoming ball, validated.
-#[derive(Debug, Clone, PartialEq)]
-pub enum BallSource {
-    /// Its state at t = 0.
-    State(ball_dynamics::BallState),
-    /// A track (time-ordered, at most [`MAX_TRACK_LEN`] points) and the known spin.
-    Track {
-        /// The measurements.
-        points: Vec<aero_solve::Measurement>,
-        /// Spin, rad/s.
-        spin: Vector3<f64>,
-        /// Measurement noise (position m, velocity m/s).
-        sigmas: (f64, f64),
-    },
-}
-
-/// The paddle's state, validated.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PaddleStart {
-    /// Centre, m.
-    pub position: Vector3<f64>,
-    /// Orientation.
-    pub orientation: Rotation3<f64>,
-    /// Linear velocity, world frame, m/s.
-    pub velocity: Vector3<f64>,
-    /// Angular velocity, body frame, rad/s.
-    pub angular_velocity: Vector3<f64>,
-}
-
-impl PaddleStart {
-    /// The paper's start (Sec. 6.3): at the origin, R_Y(π/2) R_X(0), at rest.
-    pub fn paper() -> Self {
-        Self {
-            position: Vector3::zeros(),
-            orientation: Rotation3::from_axis_angle(
-                &Vector3::y_axis(),
-                core::f64::consts::FRAC_PI_2,
-            ),
-            velocity: Vector3::zeros(),
-            angular_velocity: Vector3::zeros(),
-        }
-    }
-}
-
-/// A validated request: everything the planner needs, checked.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanRequest {
-    /// The incoming ball.
-    pub ball: BallSource,
-    /// Impact time t_i, s.
-    pub impact_time: f64,
-    /// Target ball-centre position, m.
-    pub target: Vector3<f64>,
-    /// Flight time after the impact, s.
-    pub flight_time: f64,
-    /// Wanted post-impact spin (y, z), rad/s.
-    pub spin_after_yz: (f64, f64),
-    /// The paddle at t = 0.
-    pub paddle: PaddleStart,
-    /// Contact model.
-    pub contact: ContactModel,
-    /// Backward method.
-    pub method: Method,
-    /// Parameters.
-    pub params: PlannerParameters,
-    /// How the impact is chosen: at [`PlanRequest::impact_time`] ([`ImpactSelection::Time`],
-    /// the paper's), or on the ball's predicted path (issue 7). With the path selections
-    /// `impact_time` is unused (0) and the plan's `impact.time` is the chosen time.
-    pub impact: ImpactSelection,
-    /// Limits of the paddle's motion (default: none).
-    pub limits: PaddleLimits,
 }
 
 impl Scenario {
@@ -521,12 +369,12 @@ impl Scenario {
         }
         let target = finite3(&self.target.position, "target.position")?;
         let flight_time = finite(self.target.flight_time, "target.flight_time")?;
-        if !(flight_time > 0.0 && flight_time <= MAX_FLIGHT_TIME) {
+        if !(flight_time > 0.0 && flight_time <= HORIZON) {
             return Err(Error::InvalidField {
                 field: "target.flight_time",
                 reason: format!(
-                    "{flight_time} s must lie in (0, {MAX_FLIGHT_TIME}] s (the return is predicted \
-                     over at most {MAX_FLIGHT_TIME} s)"
+                    "{flight_time} s must lie in (0, {HORIZON}] s (the return is predicted \
+                     over at most {HORIZON} s)"
                 ),
             });
         }
@@ -576,7 +424,7 @@ impl ImpactSpec {
                 let x = finite(x, "impact.plane_x")?;
                 let z_min = match self.z_min {
                     Some(z) => finite(z, "impact.z_min")?,
-                    None => crate::impact::DEFAULT_Z_MIN,
+                    None => DEFAULT_Z_MIN,
                 };
                 Ok((ImpactSelection::Plane { x, z_min }, 0.0))
             }

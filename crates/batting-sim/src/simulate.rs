@@ -7,10 +7,11 @@ use ball_dynamics::{BallState, FlightOptions, FullModel, table};
 use nalgebra::{SVector, Vector3};
 use rk45::{Control, Direction, Events, Options};
 
-use crate::planner::{ImpactPlan, Plan, predict_return};
-use crate::scenario::PlanRequest;
-use crate::stroke::PaddlePose;
-use crate::{Error, contact};
+use batting_planner::plan::{ImpactPlan, Plan};
+use batting_planner::request::PlanRequest;
+use batting_planner::stages::predict_return;
+use batting_planner::stroke::PaddlePose;
+use batting_planner::{Error, contact};
 
 /// How the simulated stroke ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -186,7 +187,7 @@ pub fn simulate_motion(
     let contact_point = before.position - n * r;
     let after = reset_map::forward(
         &p.paddle,
-        &reset_map::BallState {
+        &reset_map::BallTwist {
             velocity: before.velocity,
             spin: before.spin,
         },

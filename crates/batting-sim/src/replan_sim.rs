@@ -1,4 +1,4 @@
-//! The closed loop with replanning (issue 10): a simulated vision system measures the
+//! The closed loop with replanning: a simulated vision system measures the
 //! incoming ball, an estimator refits its state over a sliding window, the planner replans
 //! at a fixed rate, the paddle follows the newest plan, and the true ball meets the paddle.
 //!
@@ -45,15 +45,15 @@ use ball_dynamics::{BallState, FlightOptions};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::planner::{ImpactPlan, Plan};
-use crate::replan::{ReplanOptions, Replanner, WarmGuess};
+use batting_format::scenario::{DEFAULT_POSITION_SIGMA, DEFAULT_VELOCITY_SIGMA};
+use batting_planner::plan::{ImpactPlan, Plan};
+use batting_planner::replan::{ReplanOptions, Replanner, WarmGuess};
+use batting_planner::request::{BallSource, PaddleStart, PlanRequest};
+use batting_planner::stroke::PaddlePose;
+use batting_planner::{Error, layers};
+
 use crate::robustness::SplitMix64;
-use crate::scenario::{
-    BallSource, DEFAULT_POSITION_SIGMA, DEFAULT_VELOCITY_SIGMA, PaddleStart, PlanRequest,
-};
 use crate::simulate::{CONTACT_HORIZON, SimulationReport};
-use crate::stroke::PaddlePose;
-use crate::{Error, layers};
 
 /// Settings of a closed-loop trial. [`Default`] gives the issue's values, documented on
 /// each field.
@@ -269,7 +269,7 @@ pub fn run_trial_with_motion(
     seed: u64,
 ) -> Result<(TrialResult, ComposedMotion), Error> {
     cfg.validate()?;
-    if req.impact != crate::impact::ImpactSelection::Time {
+    if req.impact != batting_planner::impact::ImpactSelection::Time {
         return Err(Error::InvalidField {
             field: "impact",
             reason: "the closed-loop trial strikes at a fixed impact time (impact.time)".into(),

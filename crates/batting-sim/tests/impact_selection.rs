@@ -1,16 +1,18 @@
-//! Impact selection (issue 7): each unreturnable reason on a constructed ball, the plane
+//! Impact selection: each unreturnable reason on a constructed ball, the plane
 //! selection against the hybrid path's own crossing and an independent flight, the fixed
 //! time through a bounce, the workspace search against a dense scan, and paddle limits
 //! against a dense sampling of the commanded motion.
 
 use ball_dynamics::hybrid::{Half, HybridPath};
 use ball_dynamics::{BallState, FlightOptions, StopReason, Stops};
-use batting_planner::batch::BatchConfig;
+use batting_format::scenario::Scenario;
 use batting_planner::impact::{
     ImpactSelection, LimitedQuantity, PaddleLimits, UnreturnableReason, Workspace,
 };
-use batting_planner::scenario::{Objective, PlanRequest, Scenario};
-use batting_planner::{Error, plan, simulate};
+use batting_planner::request::{Objective, PlanRequest};
+use batting_planner::{Error, plan};
+use batting_sim::batch::BatchConfig;
+use batting_sim::simulate;
 use nalgebra::Vector3;
 use rk45::Direction;
 
@@ -139,7 +141,7 @@ fn not_reached_within_the_horizon() {
     assert_eq!(
         r,
         UnreturnableReason::NotReached {
-            horizon: batting_planner::impact::PREDICTION_HORIZON
+            horizon: batting_planner::limits::HORIZON
         }
     );
 }
@@ -326,8 +328,7 @@ fn workspace_balls() -> Vec<BallState> {
         env!("CARGO_MANIFEST_DIR")
     );
     let text = std::fs::read_to_string(&path).unwrap();
-    let recs = batting_planner::batch::parse_balls(&text, batting_planner::batch::Frame::DeepMind)
-        .unwrap();
+    let recs = batting_sim::batch::parse_balls(&text, batting_sim::batch::Frame::DeepMind).unwrap();
     let sel = ImpactSelection::Workspace(box_over_our_end(Objective::Cost));
     let mut balls = vec![serve()];
     balls.extend(

@@ -6,9 +6,8 @@ use nalgebra::{Rotation3, Vector3};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use crate::Error;
-use crate::planner::Plan;
-use crate::simulate::{Outcome, SimulationReport};
+use batting_planner::Error;
+use batting_planner::plan::Plan;
 
 /// The version of every output format.
 pub const FORMAT_VERSION: u32 = 1;
@@ -22,7 +21,8 @@ pub const MAX_COMMAND_SAMPLES: usize = 200_000;
 /// The commanded motion runs until this long after t_i + δ, s.
 pub const COMMAND_TAIL: f64 = 0.1;
 
-fn v3(v: &Vector3<f64>) -> [f64; 3] {
+/// A vector as the JSON array `[x, y, z]`.
+pub fn v3(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
@@ -358,54 +358,5 @@ fn boundary(s: &se3_geodesic::Sample) -> se3_geodesic::BoundaryState {
         velocity: s.velocity,
         orientation: s.orientation,
         angular_velocity: s.angular_velocity,
-    }
-}
-
-/// `simulate --json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
-pub struct SimulationOutput {
-    /// Output format version (1).
-    pub format_version: u32,
-    /// `"returned"` or `"miss"`.
-    pub outcome: String,
-    /// Δt_i = planned − actual impact time, s (null on a miss).
-    pub impact_time_error: Option<f64>,
-    /// Δp_i, m.
-    pub impact_position_error: Option<f64>,
-    /// Δt_d = wanted − actual landing time, s.
-    pub landing_time_error: Option<f64>,
-    /// Δp_d, m.
-    pub landing_position_error: Option<f64>,
-    /// Whether the ball cleared the net.
-    pub cleared_net: bool,
-    /// Whether it landed on the opponent's court.
-    pub landed_on_opponent_court: bool,
-    /// Actual contact time, s (scenario clock).
-    pub contact_time: Option<f64>,
-    /// Actual landing time, s, and point, m.
-    pub landing_time: Option<f64>,
-    /// Actual landing point, m.
-    pub landing_position: Option<[f64; 3]>,
-}
-
-impl SimulationOutput {
-    /// Renders a report.
-    pub fn new(r: &SimulationReport) -> Self {
-        Self {
-            format_version: FORMAT_VERSION,
-            outcome: match r.outcome {
-                Outcome::Returned => "returned".into(),
-                Outcome::Miss => "miss".into(),
-            },
-            impact_time_error: r.impact_time_error,
-            impact_position_error: r.impact_position_error,
-            landing_time_error: r.landing_time_error,
-            landing_position_error: r.landing_position_error,
-            cleared_net: r.cleared_net,
-            landed_on_opponent_court: r.landed_on_opponent_court,
-            contact_time: r.contact.map(|c| c.time),
-            landing_time: r.landing.map(|l| l.0),
-            landing_position: r.landing.map(|l| v3(&l.1)),
-        }
     }
 }

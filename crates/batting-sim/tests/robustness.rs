@@ -1,4 +1,4 @@
-//! The robustness study (issue 9): its generator against published outputs and the normal
+//! The robustness study: its generator against published outputs and the normal
 //! distribution's moments, the truth simulator against an independent flight of the true
 //! ball and rebound under the true parameters, the summary statistics on hand-computed
 //! cases, and the study's determinism under any evaluation order.
@@ -6,13 +6,16 @@
 use std::path::PathBuf;
 
 use ball_dynamics::{BallState, FlightOptions};
-use batting_planner::robustness::{
-    self, Belief, DEFAULT_SIGMA_SPIN_RELATIVE, Sigmas, SplitMix64, Stage, StudyConfig,
-    TrialFailure, TrialOutcome, VARIANTS,
+use batting_format::Scenario;
+use batting_planner::request::{ContactModel, Method};
+use batting_planner::{Error, PlanRequest, plan};
+use batting_sim::robustness;
+use batting_sim::robustness::{
+    Belief, DEFAULT_SIGMA_SPIN_RELATIVE, Sigmas, SplitMix64, Stage, StudyConfig, TrialFailure,
+    TrialOutcome, VARIANTS,
 };
-use batting_planner::scenario::{ContactModel, Method};
-use batting_planner::simulate::Outcome;
-use batting_planner::{Error, PlanRequest, Scenario, plan, simulate};
+use batting_sim::simulate;
+use batting_sim::simulate::Outcome;
 use nalgebra::Vector3;
 
 fn sec61() -> PlanRequest {
@@ -268,7 +271,7 @@ fn the_truth_simulation_flies_the_true_ball_under_the_true_parameters() {
     let rebound = |params: &reset_map::PaddleParameters| {
         reset_map::forward(
             params,
-            &reset_map::BallState {
+            &reset_map::BallTwist {
                 velocity: true_at.velocity,
                 spin: true_at.spin,
             },

@@ -1,4 +1,4 @@
-//! Plan-time benchmarks of the impact selections (issue 7) on a real serve of
+//! Plan-time benchmarks of the impact selections on a real serve of
 //! `../shared/data/deepmind/serves.json`, with the paper's fixed-time Sec. 6.1 plan for
 //! scale: the whole `plan` call (the prediction through bounces, the selection, the
 //! backward solution, the reset-map inverse, the trajectory and the plan's checks). The
@@ -8,10 +8,12 @@
 
 use std::hint::black_box;
 
-use batting_planner::batch::{self, BallOutcome, BatchConfig, Frame};
+use batting_format::Scenario;
 use batting_planner::impact::{ImpactSelection, Workspace};
-use batting_planner::scenario::{Objective, PlanRequest};
-use batting_planner::{Scenario, plan};
+use batting_planner::plan;
+use batting_planner::request::{Objective, PlanRequest};
+use batting_sim::batch;
+use batting_sim::batch::{BallOutcome, BatchConfig, Frame};
 use divan::Bencher;
 use nalgebra::Vector3;
 
@@ -90,7 +92,7 @@ fn main() {
 }
 
 /// The seed paper's Sec. 6.1 scenario at its fixed t_i = 0.5 s (the hybrid check finds no
-/// bounce, so the ball is flown directly as before issue 7).
+/// bounce, so the ball is flown directly as before the hybrid prediction).
 #[divan::bench]
 fn time_sec_6_1(b: Bencher) {
     let text = std::fs::read_to_string(format!(

@@ -1,14 +1,15 @@
-//! The closed loop with replanning (issue 10): with exact measurements replanning
+//! The closed loop with replanning: with exact measurements replanning
 //! reproduces the first plan's impact and landing; the composed motion is continuous at
 //! every switch; with noise, replanning lands closer than the single plan; the summary row.
 mod common;
 
 use batting_planner::replan::CONTINUITY_TOLERANCE;
-use batting_planner::replan_sim::{
+use batting_planner::{Error, PlanRequest, plan};
+use batting_sim::replan_sim::{
     ReplanConfig, TrialResult, aggregate, run_row, run_trial, run_trial_with_motion,
 };
-use batting_planner::simulate::Outcome;
-use batting_planner::{Error, PlanRequest, plan, simulate};
+use batting_sim::simulate;
+use batting_sim::simulate::Outcome;
 use common::scenario;
 use nalgebra::UnitQuaternion;
 
@@ -180,10 +181,10 @@ fn the_row_summarises_the_trials() {
 
 /// Two runs of the same row agree except for the wall times.
 fn row_without_times(
-    a: &batting_planner::replan_sim::ReplanRow,
-    b: &batting_planner::replan_sim::ReplanRow,
-) -> batting_planner::replan_sim::ReplanRow {
-    batting_planner::replan_sim::ReplanRow {
+    a: &batting_sim::replan_sim::ReplanRow,
+    b: &batting_sim::replan_sim::ReplanRow,
+) -> batting_sim::replan_sim::ReplanRow {
+    batting_sim::replan_sim::ReplanRow {
         planning_us_per_stroke: a.planning_us_per_stroke,
         planning_us_per_plan: a.planning_us_per_plan,
         estimation_us_per_stroke: a.estimation_us_per_stroke,

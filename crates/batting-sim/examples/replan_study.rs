@@ -1,4 +1,4 @@
-//! The replanning study of issue 10: landing-error distributions of the closed loop with a
+//! The replanning study: landing-error distributions of the closed loop with a
 //! simulated camera (σ = 2 mm) on the seed paper's Sec. 6.1 stroke, for the single plan from
 //! the first estimate and for replanning at 100 Hz, 500 Hz and 1 kHz (camera at 500 Hz; the
 //! last row also with the camera at 1 kHz).
@@ -6,8 +6,8 @@
 //! `cargo run --release -p batting-planner --example replan_study -- [TRIALS] [SEED]`
 //! (default 200 trials, seed 1); prints one JSON row per configuration.
 
-use batting_planner::Scenario;
-use batting_planner::replan_sim::{ReplanConfig, run_row};
+use batting_format::Scenario;
+use batting_sim::replan_sim::{ReplanConfig, run_row};
 
 fn main() {
     let mut args = std::env::args().skip(1);

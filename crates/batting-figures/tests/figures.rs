@@ -1,18 +1,16 @@
-//! The SVG figures (feature `figures`): each is rendered into a temporary folder, parsed as
+//! The SVG figures: each is rendered into a temporary folder, parsed as
 //! XML, and checked for its title, legend and series; the data behind the panels is checked
 //! against the plan and the simulation it is drawn from.
-#![cfg(feature = "figures")]
 
 mod common;
 
 use std::path::{Path, PathBuf};
 
-use batting_planner::figures::{
-    self, BatchPoint, FigureError, FigureSpec, StrokeRun, paddle_history,
-};
-use batting_planner::scenario::Method;
-use batting_planner::simulate::Outcome;
-use batting_planner::{Scenario, output};
+use batting_figures as figures;
+use batting_figures::{BatchPoint, FigureError, FigureSpec, StrokeRun, paddle_history};
+use batting_format::{Scenario, output};
+use batting_planner::request::Method;
+use batting_sim::simulate::Outcome;
 use common::*;
 use nalgebra::Vector3;
 

@@ -2,14 +2,13 @@
 //! `../shared/data/deepmind/serves.json` (D'Ambrosio et al., ICRA 2025, CC-BY 4.0), in
 //! the plane mode (x = −0.2 m) and in a workspace box over our end of the table. Every
 //! returnable ball must get a plan whose closed-loop simulation lands within 1 mm of the
-//! target (issue 7); the results must not depend on the order the balls are run in; the
+//! target; the results must not depend on the order the balls are run in; the
 //! record parsing and the frame mapping are checked against the data set's README.
 
-use batting_planner::batch::{
-    self, BallId, BallOutcome, BallRecord, BallResult, BatchConfig, Frame,
-};
 use batting_planner::impact::{ImpactSelection, Workspace};
-use batting_planner::scenario::Objective;
+use batting_planner::request::Objective;
+use batting_sim::batch;
+use batting_sim::batch::{BallId, BallOutcome, BallRecord, BallResult, BatchConfig, Frame};
 use nalgebra::Vector3;
 
 const RECORDS: usize = 2704;
@@ -44,7 +43,7 @@ fn workspace() -> BatchConfig {
     }))
 }
 
-/// Issue 7's claim on one batch: no ball fails or is infeasible (there are no limits),
+/// The claim on one batch: no ball fails or is infeasible (there are no limits),
 /// so every ball is either unreturnable, with a reason, or returned within 1 mm.
 fn check_claim(results: &[BallResult], what: &str) {
     let s = batch::summarize(results);
