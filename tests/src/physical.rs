@@ -22,7 +22,7 @@ pub mod ranges {
     pub const BALL_Y: (f64, f64) = (0.2, 1.3);
     /// Ball centre z, m (above the table top at z = 0).
     pub const BALL_Z: (f64, f64) = (0.2, 0.9);
-    /// Ball speed, m/s (the "realistic speeds 2-8 m/s").
+    /// Ball speed, m/s (realistic speeds, 2-8 m/s).
     pub const SPEED: (f64, f64) = (2.0, 8.0);
     /// Azimuth of the velocity about −x, rad.
     pub const AZIMUTH: (f64, f64) = (-0.25, 0.25);
@@ -163,7 +163,30 @@ pub const QUANTITY_WORDS: &[&str] = &[
     "residual",
 ];
 
-/// Whether an error message names a quantity ([`QUANTITY_WORDS`]).
-pub fn names_a_quantity(message: &str) -> bool {
-    QUANTITY_WORDS.iter().any(|w| message.contains(w))
+/// Whether an error names what is at fault, and an amount where it has one: for a field
+/// error, the message starts with the field's path and says what is wrong; for a physical
+/// outcome, it names the outcome with the time or value it happened at; for a layer's
+/// error, it names the layer and a quantity of that layer ([`QUANTITY_WORDS`]).
+pub fn names_the_fault(e: &batting_planner::Error) -> bool {
+    use batting_planner::Error;
+    let m = e.to_string();
+    let has_number = m.chars().any(|c| c.is_ascii_digit());
+    let quantity = QUANTITY_WORDS.iter().any(|w| m.contains(w));
+    match e {
+        Error::InvalidField { field, reason } => {
+            !field.is_empty() && m.starts_with(&format!("{field}: ")) && !reason.trim().is_empty()
+        }
+        Error::EarlyContact { .. } => m.starts_with("early contact") && m.contains("t = "),
+        Error::Unreturnable { .. } => m.starts_with("unreturnable ball") && has_number,
+        Error::Infeasible { quantity, .. } => {
+            m.contains(&quantity.to_string()) && m.contains(quantity.key()) && has_number
+        }
+        Error::Capacity { what, capacity } => m.contains(what) && m.contains(&capacity.to_string()),
+        Error::Ball(_) => m.starts_with("ball flight: ") && quantity,
+        Error::Aero(_) => m.starts_with("aerodynamic solution: ") && quantity,
+        Error::Reset(_) => m.starts_with("reset map: ") && quantity,
+        Error::Trajectory(_) => m.starts_with("paddle trajectory: ") && quantity,
+        Error::Integration(_) => m.starts_with("integration: ") && (quantity || has_number),
+        _ => quantity,
+    }
 }

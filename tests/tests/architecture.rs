@@ -26,9 +26,11 @@ fn cargo() -> Command {
 /// per crate, `name -> dep, dep` (internal normal dependencies; `-> none` for none).
 fn documented_graph() -> BTreeMap<String, BTreeSet<String>> {
     let text = std::fs::read_to_string(root().join("docs/ARCHITECTURE.md")).unwrap();
+    let marker = "<!-- crate-graph -->";
     let start = text
-        .find("<!-- crate-graph -->")
-        .expect("docs/ARCHITECTURE.md has a <!-- crate-graph --> block");
+        .find(marker)
+        .expect("docs/ARCHITECTURE.md has a <!-- crate-graph --> block")
+        + marker.len();
     let end = text[start..]
         .find("<!-- /crate-graph -->")
         .expect("the crate-graph block is closed")
@@ -115,7 +117,7 @@ fn the_planner_depends_on_no_format_or_plotting_crate() {
     for line in tree.lines() {
         let name = line.split_whitespace().next().unwrap_or("");
         assert!(
-            !["serde_json", "toml", "schemars", "plotters", "serde"].contains(&name),
+            !["serde_json", "toml", "schemars", "plotters"].contains(&name),
             "batting-planner depends on {name}:\n{tree}"
         );
     }

@@ -19,7 +19,7 @@ use batting_format::Scenario;
 use batting_format::output::{OutputOptions, PlanOutput};
 use batting_format::overrides::ParameterOverrides;
 use batting_format::scenario::{ImpactSpec, PaddleLimitsSpec, TrackPoint, WorkspaceSpec};
-use batting_planner::request::{ContactModel, Method, Objective};
+use batting_planner::request::{BackwardMethod, ContactModel, Objective};
 use batting_planner::{PlannerParameters, plan};
 use batting_sim::output::SimulationOutput;
 use batting_sim::simulate;
@@ -86,7 +86,7 @@ fn bases() -> Vec<Scenario> {
     let mut paper = reference_scenario("paper-6-1.json");
     paper.paddle = moving.paddle.clone();
     let mut paper_liu = reference_scenario("paper-6-1.json");
-    paper_liu.method = Some(Method::Liu);
+    paper_liu.method = Some(BackwardMethod::Liu);
     paper_liu.contact = Some(ContactModel::Paper);
     // A track of the Sec. 6.1 ball: measurements every 20 ms over its first 0.1 s (the
     // positions of the full model's flight, velocities on every other one).

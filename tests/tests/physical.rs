@@ -1,7 +1,7 @@
 //! Random physical scenarios through the whole planner and the closed-loop
 //! simulator: every `Ok` plan (the planner has already refused early contact) is flown
 //! against its commanded paddle motion with radius-aware contact and must land within
-//! 1e-6 m of its target (the tolerance of the issue; the plan's backward solution stops at
+//! 1e-6 m of its target (the required tolerance; the plan's backward solution stops at
 //! 1e-9 m and the simulator's flights run at rtol 1e-10, so a correct plan is far inside
 //! it); every other scenario must fail with a one-line message that names the quantity.
 
@@ -13,12 +13,12 @@ use batting_sim::output::SimulationOutput;
 use batting_sim::simulate;
 use batting_sim::simulate::Outcome;
 use e2e_tests::floats::{non_finite_floats, plan_non_finite};
-use e2e_tests::physical::{UNIFORMS, names_a_quantity, physical_scenario};
+use e2e_tests::physical::{UNIFORMS, names_the_fault, physical_scenario};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 
 const CASES: u32 = 128;
-/// The issue's landing tolerance for a plan flown closed loop, m.
+/// The landing tolerance for a plan flown closed loop, m.
 const LANDING_TOL: f64 = 1e-6;
 
 #[test]
@@ -46,7 +46,7 @@ fn physical_plans_land_on_target_and_failures_name_the_quantity() {
                     Err(e) => {
                         let m = e.to_string();
                         prop_assert!(!m.is_empty() && !m.contains('\n'), "message {m:?}");
-                        prop_assert!(names_a_quantity(&m), "names no quantity: {m}");
+                        prop_assert!(names_the_fault(&e), "does not name the fault: {m}");
                         count(m.split(':').next().unwrap_or("").to_owned());
                         return Ok(());
                     }

@@ -1,17 +1,18 @@
 //! Failures the robustness tests found in `batting-planner`, kept as regression
 //! tests: each is the minimal input of a property of `physical.rs` or `fuzz_fields.rs`
-//! that the planner broke when it was found. They fail until the planner is fixed; the
-//! assertions accept any fix (a typed error naming the quantity, or a correct result).
+//! that the planner once broke. They pin the fixes: each input now ends in a typed error
+//! naming the quantity at fault or in a correct, finite result (either is accepted), and a
+//! return of the old failure (a panic, a NaN inside an `Ok`, an untyped message) fails them.
 
 use batting_format::Scenario;
 use batting_format::output::{OutputOptions, PlanOutput};
 use batting_planner::plan;
 use batting_sim::simulate;
 use batting_sim::simulate::Outcome;
-use e2e_tests::physical::names_a_quantity;
+use e2e_tests::physical::names_the_fault;
 use e2e_tests::reference_scenario;
 
-/// The landing tolerance for a plan flown closed loop, m.
+/// The landing tolerance for a plan flown closed loop, m.
 const LANDING_TOL: f64 = 1e-6;
 
 /// The physical property (`physical.rs`) on one scenario: an `Ok` plan lands within
@@ -21,7 +22,7 @@ fn lands_or_names_the_reason(json: &str) {
     match plan(&req) {
         Err(e) => {
             let m = e.to_string();
-            assert!(names_a_quantity(&m) && !m.contains('\n'), "{m}");
+            assert!(names_the_fault(&e) && !m.contains('\n'), "{m}");
         }
         Ok(p) => {
             let r = simulate(&req, &p).unwrap();

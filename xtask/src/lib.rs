@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use batting_format::Scenario;
-use batting_planner::request::{ContactModel, Method};
+use batting_planner::request::{BackwardMethod, ContactModel};
 use batting_planner::{Plan, PlanRequest, PlannerParameters, plan};
 use batting_sim::simulate;
 use nalgebra::{Rotation3, Vector3};
@@ -29,7 +29,7 @@ pub const DEFAULT_REPETITIONS: usize = 200;
 
 /// Relative tolerance of the paper's Δt_i and Δp_i for rows A and B: the closed-loop
 /// impact errors depend on the simulated contact, which the paper does not specify beyond
-/// "the ball meets the paddle plane"; 10% is the agreement the issue asks for.
+/// "the ball meets the paddle plane"; 10% is the agreement asked for.
 pub const TABLE_IMPACT_REL_TOL: f64 = 0.10;
 
 /// Row C's bounds: with the radius-aware contact the ball meets the paddle exactly when and
@@ -42,7 +42,7 @@ pub const ROW_C_LANDING_TOL: f64 = 1e-6;
 /// Bound on |ours − printed| for the 21 intermediate values of Sec. 6.1. They are printed to
 /// 4 decimals (half a unit: 5e-5), but the paper integrated with MATLAB's ode45 at its
 /// default tolerance, which moves the velocities by up to 2.7e-4 (ball-dynamics' Sec. 6.1
-/// test); the issue's bound is 5e-4.
+/// test); the bound is 5e-4.
 pub const SEC_6_1_TOL: f64 = 5e-4;
 
 /// `<repo>/../shared`, or `BATTING_SHARED_DIR` if set.
@@ -362,7 +362,7 @@ fn case_scenario(protocol: &Protocol, case: &PaperCase) -> Result<Scenario> {
 
 fn row(
     scenario: &Scenario,
-    method: Method,
+    method: BackwardMethod,
     contact: ContactModel,
     repetitions: usize,
 ) -> Result<Row> {
@@ -395,9 +395,9 @@ fn tables(reference: &Path, repetitions: usize) -> Result<Vec<Case>> {
             Ok(Case {
                 name: c.name.clone(),
                 table: c.table,
-                a: r(Method::Liu, ContactModel::Paper, "A")?,
-                b: r(Method::Full, ContactModel::Paper, "B")?,
-                c: r(Method::Full, ContactModel::RadiusAware, "C")?,
+                a: r(BackwardMethod::Liu, ContactModel::Paper, "A")?,
+                b: r(BackwardMethod::Full, ContactModel::Paper, "B")?,
+                c: r(BackwardMethod::Full, ContactModel::RadiusAware, "C")?,
                 paper: PaperRows { a: c.a, b: c.b },
                 scenario,
             })

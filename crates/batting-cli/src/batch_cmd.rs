@@ -92,6 +92,10 @@ pub struct BatchArgs {
     /// is the same for any count.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub threads: Option<u16>,
+    /// Leave the plan times (`plan_us`) out of the JSON lines and the summary, so that the
+    /// output is the same on every run.
+    #[arg(long)]
+    pub no_timing: bool,
     #[command(flatten)]
     pub common: Common,
 }
@@ -295,7 +299,8 @@ pub fn run(a: &BatchArgs) -> Result<String, Failure> {
         .map_err(|e| Failure::failed(format!("{}: {e}", path.display())))?;
     }
     if a.common.json {
-        batch::json_lines(&results, &summary).map_err(|e| Failure::failed(e.to_string()))
+        batch::json_lines(&results, &summary, !a.no_timing)
+            .map_err(|e| Failure::failed(e.to_string()))
     } else {
         Ok(table(&results, &summary))
     }

@@ -15,7 +15,8 @@ use std::time::Instant;
 
 use batting_figures as figures;
 use batting_figures::BatchPoint;
-use batting_planner::request::{ContactModel, Method};
+use batting_planner::Error;
+use batting_planner::request::{BackwardMethod, ContactModel};
 use batting_sim::replan_sim;
 use batting_sim::replan_sim::ReplanConfig;
 use batting_sim::robustness;
@@ -122,13 +123,6 @@ fn replan_rows(
     if a.replan_rate.is_empty() {
         return Ok(Vec::new());
     }
-    for &hz in &a.replan_rate {
-        if !(hz.is_finite() && hz > 0.0) {
-            return Err(Failure::usage(format!(
-                "--replan-rate: {hz} Hz must be finite and > 0"
-            )));
-        }
-    }
     let base = ReplanConfig {
         position_sigma: a.camera_sigma,
         camera_rate_hz: a.camera_rate,
@@ -140,6 +134,22 @@ fn replan_rows(
         replan_rate_hz: Some(hz),
         ..base
     }));
+    // The library checks the settings; the CLI only names its own flags.
+    for cfg in &configs {
+        cfg.validate().map_err(|e| match e {
+            Error::InvalidField { field, reason } => {
+                let flag = match field {
+                    "camera_rate_hz" => "--camera-rate",
+                    "replan_rate_hz" => "--replan-rate",
+                    "position_sigma" => "--camera-sigma",
+                    "startup" => "--startup",
+                    other => other,
+                };
+                Failure::usage(format!("{flag}: {reason}"))
+            }
+            other => Failure::from(other),
+        })?;
+    }
     let trials = a.trials as u64;
     let work = || {
         configs
@@ -232,10 +242,10 @@ pub struct RobustnessOutput {
     pub timing: Option<Timing>,
 }
 
-fn method_name(m: Method) -> &'static str {
+fn method_name(m: BackwardMethod) -> &'static str {
     match m {
-        Method::Full => "full",
-        Method::Liu => "liu",
+        BackwardMethod::Full => "full",
+        BackwardMethod::Liu => "liu",
     }
 }
 

@@ -200,3 +200,23 @@ fn oversized_input_is_refused() {
     let big = " ".repeat((1 << 20) + 10);
     assert_fails(&batting(&["plan", "-"], Some(&big)), 2, &["larger than"]);
 }
+
+#[test]
+fn a_negative_ball_mass_is_bad_input() {
+    let f = edited("negative-mass", |v| {
+        v["parameters"] = serde_json::json!({"m": -0.001});
+    });
+    assert_fails(&plan(&f), 2, &["parameters.m", "-0.001", "> 0"]);
+}
+
+#[test]
+fn a_spin_beyond_the_physical_bound_is_refused() {
+    let f = edited("huge-spin", |v| {
+        v["ball"]["spin"] = serde_json::json!([0.0, 1e12, 0.0]);
+    });
+    assert_fails(
+        &plan(&f),
+        2,
+        &["ball.spin", "exceeds the accepted 1000 rad/s by"],
+    );
+}

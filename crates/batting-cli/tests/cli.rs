@@ -179,7 +179,7 @@ fn toml_and_stdin_give_the_same_plan() {
 #[test]
 fn plan_sec_6_1_prints_the_papers_values() {
     // Sec. 6.1 prints p_B^i, v_B^-, v_B^+, R_P^i, v_P^i to 4 decimals; the contact model
-    // does not change them. The bound 5e-4 is the issue's: the paper's MATLAB ode45 at its
+    // does not change them. The bound is 5e-4: the paper's MATLAB ode45 at its
     // default tolerance moves the velocities by up to 2.7e-4 (ball-dynamics' Sec. 6.1 test).
     let out = plan_json(&reference("paper-6-1.json"));
     let exp = reference_json("paper-6-1-expected.json");

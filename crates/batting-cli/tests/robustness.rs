@@ -163,6 +163,27 @@ fn bad_requests_fail_with_one_line() {
         2,
         &["--trials"],
     );
+    // Capped rates, refused before any trial runs (they once filled memory or looped).
+    assert_fails(
+        &batting(
+            &[
+                "robustness",
+                &file,
+                "--replan-rate",
+                "100",
+                "--camera-rate",
+                "1e12",
+            ],
+            None,
+        ),
+        2,
+        &["--camera-rate", "10000 Hz"],
+    );
+    assert_fails(
+        &batting(&["robustness", &file, "--replan-rate", "1e9"], None),
+        2,
+        &["--replan-rate", "camera rate 500 Hz"],
+    );
     let track = temp_file(
         "robustness-track",
         "json",

@@ -33,7 +33,7 @@ use plotters::prelude::*;
 
 use batting_format::Scenario;
 use batting_format::output::COMMAND_TAIL;
-use batting_format::scenario::{BallInput, ImpactSpec, Method, SpinYz, TargetSpec};
+use batting_format::scenario::{BackwardMethod, BallInput, ImpactSpec, SpinYz, TargetSpec};
 use batting_planner::contact::BallPath;
 use batting_planner::{Error, Plan, PlanRequest, PlannerParameters, plan};
 use batting_sim::simulate::{Outcome, SimulationReport, simulate};
@@ -418,14 +418,14 @@ pub fn write_figures(
         };
         let own = run.request.method;
         let other = match own {
-            Method::Full => Method::Liu,
-            Method::Liu => Method::Full,
+            BackwardMethod::Full => BackwardMethod::Liu,
+            BackwardMethod::Liu => BackwardMethod::Full,
         };
         let other_run = StrokeRun::new(&with(other)).map_err(|e| e.to_string());
         let other_ref = other_run.as_ref().map_err(Clone::clone);
         let (liu, full) = match own {
-            Method::Full => (other_ref, Ok(&run)),
-            Method::Liu => (Ok(&run), other_ref),
+            BackwardMethod::Full => (other_ref, Ok(&run)),
+            BackwardMethod::Liu => (Ok(&run), other_ref),
         };
         ball_xyz_figure(liu, full, &title, &path)?;
         written.push(path);

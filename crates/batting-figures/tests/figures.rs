@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use batting_figures as figures;
 use batting_figures::{BatchPoint, FigureError, FigureSpec, StrokeRun, paddle_history};
 use batting_format::{Scenario, output};
-use batting_planner::request::Method;
+use batting_planner::request::BackwardMethod;
 use batting_sim::simulate::Outcome;
 use common::*;
 use nalgebra::Vector3;
@@ -267,9 +267,9 @@ fn paddle_history_matches_the_plan() {
 fn ours_lands_closer_than_liu_in_the_comparison_data() {
     // Tables 3-5: B (full model) lands closer to the target than A (Liu's), closed loop.
     let mut s = backspin();
-    s.method = Some(Method::Liu);
+    s.method = Some(BackwardMethod::Liu);
     let liu = StrokeRun::new(&s).unwrap();
-    s.method = Some(Method::Full);
+    s.method = Some(BackwardMethod::Full);
     let full = StrokeRun::new(&s).unwrap();
     assert_eq!(liu.report.outcome, Outcome::Returned);
     let target = full.request.target;
@@ -288,7 +288,7 @@ fn plot_of_any_scenario_uses_its_slug() {
         compare_methods: true,
     };
     let mut s = scenario("paper-6-1.json");
-    s.method = Some(Method::Liu);
+    s.method = Some(BackwardMethod::Liu);
     let written = figures::write_figures(&s, &spec, &dir).unwrap();
     assert_eq!(
         file_names(&written),

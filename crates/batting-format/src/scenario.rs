@@ -12,12 +12,12 @@ use serde::{Deserialize, Serialize};
 
 use batting_planner::Error;
 use batting_planner::impact::{DEFAULT_Z_MIN, ImpactSelection, PaddleLimits, Workspace};
-use batting_planner::limits::HORIZON;
+use batting_planner::limits::{HORIZON, MAX_DISTANCE, MAX_SPEED, MAX_SPIN};
 use batting_planner::params::PlannerParameters;
+pub use batting_planner::request::{BackwardMethod, ContactModel, Objective};
 use batting_planner::request::{
     BallSource, MAX_TRACK_LEN, PaddleStart, PlanRequest, orientation_from_rows,
 };
-pub use batting_planner::request::{ContactModel, Method, Objective};
 
 use crate::overrides::ParameterOverrides;
 
@@ -40,7 +40,7 @@ pub struct Scenario {
     pub contact: Option<ContactModel>,
     /// How the post-impact velocity is found. Default `"full"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub method: Option<Method>,
+    pub method: Option<BackwardMethod>,
     /// Overrides of the model parameters, keys of `parameters.md`; the rest keep the
     /// values of the `serra2016` preset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -76,7 +76,7 @@ pub struct BallInput {
     pub velocity_sigma: Option<f64>,
 }
 
-/// Default track position noise, m (a stereo high-speed camera; the σ = 2 mm).
+/// Default track position noise, m (a stereo high-speed camera; σ = 2 mm).
 pub const DEFAULT_POSITION_SIGMA: f64 = 0.002;
 /// Default track velocity noise, m/s.
 pub const DEFAULT_VELOCITY_SIGMA: f64 = 0.05;
@@ -233,6 +233,28 @@ impl Scenario {
     }
 }
 
+/// A finite vector whose norm is at most `max` (unit `unit`): a physical input within its
+/// documented bound ([`batting_planner::limits`]).
+fn bounded3(
+    v: &[f64; 3],
+    field: &'static str,
+    max: f64,
+    unit: &str,
+) -> Result<Vector3<f64>, Error> {
+    let x = finite3(v, field)?;
+    let norm = x.norm();
+    if norm > max {
+        return Err(Error::InvalidField {
+            field,
+            reason: format!(
+                "its magnitude {norm:.6e} {unit} exceeds the accepted {max} {unit} by {:.6e} {unit}",
+                norm - max
+            ),
+        });
+    }
+    Ok(x)
+}
+
 fn finite3(v: &[f64; 3], field: &'static str) -> Result<Vector3<f64>, Error> {
     for (i, x) in v.iter().enumerate() {
         if !x.is_finite() {
@@ -265,11 +287,11 @@ impl Scenario {
         }
         params.validate()?;
 
-        let spin = finite3(&self.ball.spin, "ball.spin")?;
+        let spin = bounded3(&self.ball.spin, "ball.spin", MAX_SPIN, "rad/s")?;
         let ball = match (&self.ball.position, &self.ball.velocity, &self.ball.track) {
             (Some(p), Some(v), None) => BallSource::State(ball_dynamics::BallState::new(
-                finite3(p, "ball.position")?,
-                finite3(v, "ball.velocity")?,
+                bounded3(p, "ball.position", MAX_DISTANCE, "m")?,
+                bounded3(v, "ball.velocity", MAX_SPEED, "m/s")?,
                 spin,
             )),
             (None, None, Some(track)) => {
@@ -299,9 +321,10 @@ impl Scenario {
                         });
                     }
                     last_t = t;
-                    let position = finite3(&pt.position, "ball.track[].position")?;
+                    let position =
+                        bounded3(&pt.position, "ball.track[].position", MAX_DISTANCE, "m")?;
                     let velocity = match &pt.velocity {
-                        Some(v) => Some(finite3(v, "ball.track[].velocity")?),
+                        Some(v) => Some(bounded3(v, "ball.track[].velocity", MAX_SPEED, "m/s")?),
                         None => None,
                     };
                     points.push(aero_solve::Measurement {
@@ -367,7 +390,7 @@ impl Scenario {
                 });
             }
         }
-        let target = finite3(&self.target.position, "target.position")?;
+        let target = bounded3(&self.target.position, "target.position", MAX_DISTANCE, "m")?;
         let flight_time = finite(self.target.flight_time, "target.flight_time")?;
         if !(flight_time > 0.0 && flight_time <= HORIZON) {
             return Err(Error::InvalidField {
@@ -383,7 +406,7 @@ impl Scenario {
         let paddle = match &self.paddle {
             None => PaddleStart::paper(),
             Some(p) => PaddleStart {
-                position: finite3(&p.position, "paddle.position")?,
+                position: bounded3(&p.position, "paddle.position", MAX_DISTANCE, "m")?,
                 orientation: orientation_from_rows(&p.orientation, "paddle.orientation")?,
                 velocity: finite3(&p.velocity, "paddle.velocity")?,
                 angular_velocity: finite3(&p.angular_velocity, "paddle.angular_velocity")?,

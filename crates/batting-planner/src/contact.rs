@@ -102,7 +102,7 @@ pub struct Clearance {
     pub time: f64,
 }
 
-/// Sample spacing of the early-contact check, s (the "≤ 1 ms").
+/// Sample spacing of the early-contact check, s (≤ 1 ms).
 pub const CONTACT_CHECK_STEP: f64 = 1e-3;
 /// Local minima of the gap closer than this are refined, m. A ball moving at 10 m/s
 /// relative to the paddle covers 1 cm between samples, so a true contact between two

@@ -35,8 +35,29 @@ impl PlannerParameters {
 
     /// Checks every value's range.
     pub fn validate(&self) -> Result<(), Error> {
-        self.ball.validate()?;
-        self.paddle.validate()?;
+        // A parameter out of range is bad input: name it by its scenario key.
+        match self.ball.validate() {
+            Err(ball_dynamics::Error::InvalidParameter {
+                name,
+                value,
+                reason,
+            }) => {
+                return Err(Error::InvalidField {
+                    field: parameter_field(name),
+                    reason: format!("{value} {reason}"),
+                });
+            }
+            other => other?,
+        }
+        match self.paddle.validate() {
+            Err(reset_map::Error::InvalidParameter { name, value, range }) => {
+                return Err(Error::InvalidField {
+                    field: parameter_field(name),
+                    reason: format!("{value} must be {range}"),
+                });
+            }
+            other => other?,
+        }
         if self.paddle.r != self.ball.r {
             return Err(Error::InvalidField {
                 field: "parameters.r",
@@ -61,5 +82,25 @@ impl PlannerParameters {
         check("parameters.delta", self.delta, 0.0)?;
         check("parameters.paddle_decay_rate", self.paddle_decay_rate, 0.0)?;
         Ok(())
+    }
+}
+
+/// The scenario's path of a parameter key of parameters.md (`parameters.<key>`).
+fn parameter_field(key: &str) -> &'static str {
+    match key {
+        "rho" => "parameters.rho",
+        "r" => "parameters.r",
+        "m" => "parameters.m",
+        "g" => "parameters.g",
+        "a_d" => "parameters.a_d",
+        "b_d" => "parameters.b_d",
+        "a_l" => "parameters.a_l",
+        "b_l" => "parameters.b_l",
+        "e_v" => "parameters.e_v",
+        "e_r" => "parameters.e_r",
+        "e_w" => "parameters.e_w",
+        "table_restitution" => "parameters.table_restitution",
+        "table_friction" => "parameters.table_friction",
+        _ => "parameters",
     }
 }

@@ -30,7 +30,8 @@ pub enum ContactModel {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
-pub enum Method {
+#[cfg_attr(feature = "schemars", schemars(rename = "Method"))]
+pub enum BackwardMethod {
     /// The paper's: least squares over the full aerodynamic model, eq. (8).
     #[default]
     #[cfg_attr(feature = "serde", serde(rename = "full"))]
@@ -146,7 +147,7 @@ pub struct PlanRequest {
     /// Contact model.
     pub contact: ContactModel,
     /// Backward method.
-    pub method: Method,
+    pub method: BackwardMethod,
     /// Parameters.
     pub params: PlannerParameters,
     /// How the impact is chosen: at [`PlanRequest::impact_time`] ([`ImpactSelection::Time`],

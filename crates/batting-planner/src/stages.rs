@@ -26,8 +26,20 @@ use crate::layers;
 use crate::limits::HORIZON;
 use crate::params::PlannerParameters;
 use crate::plan::{ImpactPlan, PlanChecks};
-use crate::request::{BallSource, ContactModel, Method, Objective, PlanRequest};
+use crate::request::{BackwardMethod, BallSource, ContactModel, Objective, PlanRequest};
 use crate::stroke::PaddleMotion;
+
+/// Where a return comes down ([`predict_return`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReturnPrediction {
+    /// When the ball's centre comes down to the landing height, s (the request's clock).
+    pub landing_time: f64,
+    /// Where, m.
+    pub landing_position: Vector3<f64>,
+    /// Height of the ball's bottom over the net top as it crosses the net plane, m
+    /// (negative: it hits the net); `None` if it does not cross the net plane first.
+    pub net_clearance: Option<f64>,
+}
 
 /// Microseconds since `since`.
 pub(crate) fn micros(since: Instant) -> f64 {
@@ -216,7 +228,7 @@ pub(crate) fn stroke_from(
     // Backward solution, eq. (8): the post-impact velocity (and the spin it implies).
     let t0 = Instant::now();
     let (v_after, flown, backward) = match req.method {
-        Method::Full => {
+        BackwardMethod::Full => {
             let initial_guess = match (warm.velocity_after, warm.landing) {
                 (Some(v), Some(l)) if l.flight_time == req.flight_time => {
                     // First order: the landing moves with the impact point one for one
@@ -262,7 +274,7 @@ pub(crate) fn stroke_from(
             };
             (sol.velocity_after, Some(flown), Some(work))
         }
-        Method::Liu => {
+        BackwardMethod::Liu => {
             let (v, _) = layers::backward_liu(
                 p,
                 impact_state,
@@ -431,7 +443,11 @@ pub(crate) fn check_plan(
 ) -> Result<PlanChecks, Error> {
     let t_i = impact.time;
     let known = flown.and_then(|f| return_from_flight(&req.params.ball, f, t_i, req.target.z));
-    let (landing_time, landing_position, net_clearance) = match known {
+    let ReturnPrediction {
+        landing_time,
+        landing_position,
+        net_clearance,
+    } = match known {
         Some(known) => known,
         None => predict_return(
             &req.params.ball,
@@ -486,9 +502,9 @@ fn check_descending_arrival(
     t_i: f64,
 ) -> Result<(), Error> {
     let rising = match req.method {
-        Method::Full => (landing_position - req.target).norm() > RETURN_CHECK_TOLERANCE,
+        BackwardMethod::Full => (landing_position - req.target).norm() > RETURN_CHECK_TOLERANCE,
         // Liu's model (6c) is free fall vertically: v_z(T) = v_z⁺ − g T.
-        Method::Liu => v_after.z - req.params.ball.g * req.flight_time >= 0.0,
+        BackwardMethod::Liu => v_after.z - req.params.ball.g * req.flight_time >= 0.0,
     };
     if rising {
         return Err(Error::InvalidField {
@@ -526,7 +542,7 @@ fn return_from_flight(
     flown: &layers::FlownReturn,
     t_i: f64,
     z_land: f64,
-) -> Option<(f64, Vector3<f64>, Option<f64>)> {
+) -> Option<ReturnPrediction> {
     let (t, position) = match flown.crossings.descent {
         Some(c) => (c.t, c.state.position),
         None => {
@@ -547,7 +563,11 @@ fn return_from_flight(
         .plane
         .filter(|c| c.t <= t)
         .map(|c| c.state.position.z - params.r - table::NET_HEIGHT);
-    Some((t_i + t, position, net))
+    Some(ReturnPrediction {
+        landing_time: t_i + t,
+        landing_position: position,
+        net_clearance: net,
+    })
 }
 
 /// Flies a returned ball from `(t, state)` until its centre comes down to `z_land`:
@@ -559,7 +579,7 @@ pub fn predict_return(
     t: f64,
     z_land: f64,
     opts: &FlightOptions,
-) -> Result<(f64, Vector3<f64>, Option<f64>), Error> {
+) -> Result<ReturnPrediction, Error> {
     let mut stops = Stops {
         touchdown_z: Some(z_land),
         plane_x: None,
@@ -582,7 +602,13 @@ pub fn predict_return(
                     break;
                 }
             }
-            StopReason::Touchdown => return Ok((t + elapsed, s.position, net)),
+            StopReason::Touchdown => {
+                return Ok(ReturnPrediction {
+                    landing_time: t + elapsed,
+                    landing_position: s.position,
+                    net_clearance: net,
+                });
+            }
             StopReason::TimeLimit => break,
         }
     }

@@ -4,7 +4,7 @@
 mod common;
 use ball_dynamics::{BallState, FlightOptions};
 use batting_planner::plan;
-use batting_planner::request::Method;
+use batting_planner::request::BackwardMethod;
 use batting_planner::stages::predict_return;
 use common::*;
 use nalgebra::Vector3;
@@ -27,7 +27,7 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
             (-40.0, base.flight_time * 1.15, -0.2),
             (0.0, base.flight_time * 0.85, 0.15),
         ] {
-            for method in [Method::Full, Method::Liu] {
+            for method in [BackwardMethod::Full, BackwardMethod::Liu] {
                 let mut req = base.clone();
                 req.spin_after_yz.1 = spin_z;
                 req.flight_time = flight_time;
@@ -35,7 +35,11 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
                 req.method = method;
                 let Ok(plan) = plan(&req) else { continue };
                 let i = &plan.impact;
-                let (t, p, net) = predict_return(
+                let batting_planner::stages::ReturnPrediction {
+                    landing_time: t,
+                    landing_position: p,
+                    net_clearance: net,
+                } = predict_return(
                     &req.params.ball,
                     &BallState::new(i.ball_position, i.ball_velocity_after, i.ball_spin_after),
                     i.time,
@@ -59,7 +63,7 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
                     (Some(a), Some(b)) => assert!((a - b).abs() < 1e-9, "{what}: {:e}", a - b),
                     (a, b) => assert_eq!(a, b, "{what}"),
                 }
-                if method == Method::Full {
+                if method == BackwardMethod::Full {
                     assert!((c.landing_position - req.target).norm() < 1e-8, "{what}");
                     assert!(c.net_clearance.is_some(), "{what}");
                 }

@@ -20,7 +20,9 @@ use serde::{Deserialize, Serialize};
 use batting_format::output::ImpactOut;
 use batting_planner::impact::{ImpactSelection, PaddleLimits};
 use batting_planner::params::PlannerParameters;
-use batting_planner::request::{BallSource, ContactModel, Method, PaddleStart, PlanRequest};
+use batting_planner::request::{
+    BackwardMethod, BallSource, ContactModel, PaddleStart, PlanRequest,
+};
 use batting_planner::{Error, plan};
 
 use crate::simulate::{Outcome, simulate};
@@ -196,7 +198,7 @@ pub struct BatchConfig {
     /// Contact model.
     pub contact: ContactModel,
     /// Backward method.
-    pub method: Method,
+    pub method: BackwardMethod,
     /// Parameters.
     pub params: PlannerParameters,
     /// Paddle limits.
@@ -204,7 +206,7 @@ pub struct BatchConfig {
 }
 
 impl BatchConfig {
-    /// The defaults around `impact`: the target at the centre of the opponent's
+    /// The defaults around `impact`: the target at the centre of the opponent's
     /// court ([`default_target`]) after [`DEFAULT_FLIGHT_TIME`] with wanted spin (0, 0), the
     /// paper's paddle start, radius-aware contact, the full backward method, the `serra2016`
     /// parameters and no paddle limits.
@@ -218,7 +220,7 @@ impl BatchConfig {
             spin_after_yz: (0.0, 0.0),
             paddle: PaddleStart::paper(),
             contact: ContactModel::RadiusAware,
-            method: Method::Full,
+            method: BackwardMethod::Full,
             params,
             limits: PaddleLimits::unlimited(),
         }
@@ -440,18 +442,75 @@ pub fn reason_counts(results: &[BallResult]) -> BTreeMap<(BallOutcome, &'static 
     m
 }
 
-/// The `--json` output: one line per ball in input order, then the summary line.
-pub fn json_lines(results: &[BallResult], summary: &Summary) -> Result<String, Error> {
+/// One ball's JSON line without its plan time (`batting batch --no-timing`): the fields of
+/// [`BallResult`] in its order.
+#[derive(Serialize)]
+struct UntimedBall<'a> {
+    id: &'a BallId,
+    outcome: BallOutcome,
+    reason: &'a Option<String>,
+    impact: &'a Option<ImpactOut>,
+    landing_error_m: Option<f64>,
+}
+
+/// The summary without the plan times: the fields of [`Summary`] in its order.
+#[derive(Serialize)]
+struct UntimedSummary {
+    balls: usize,
+    returned: usize,
+    unreturnable: usize,
+    infeasible: usize,
+    failed: usize,
+}
+
+/// The last line without the plan times.
+#[derive(Serialize)]
+struct UntimedSummaryLine {
+    summary: UntimedSummary,
+}
+
+/// The `--json` output: one line per ball in input order, then the summary line; with
+/// `timing` false, without the plan times (`plan_us`), so that it is the same on every run.
+pub fn json_lines(
+    results: &[BallResult],
+    summary: &Summary,
+    timing: bool,
+) -> Result<String, Error> {
     let ser = |e: serde_json::Error| Error::InvalidField {
         field: "batch output",
         reason: format!("cannot be serialised: {e}"),
     };
     let mut out = String::new();
     for r in results {
-        out.push_str(&serde_json::to_string(r).map_err(ser)?);
+        let line = if timing {
+            serde_json::to_string(r)
+        } else {
+            serde_json::to_string(&UntimedBall {
+                id: &r.id,
+                outcome: r.outcome,
+                reason: &r.reason,
+                impact: &r.impact,
+                landing_error_m: r.landing_error_m,
+            })
+        };
+        out.push_str(&line.map_err(ser)?);
         out.push('\n');
     }
-    out.push_str(&serde_json::to_string(&SummaryLine { summary: *summary }).map_err(ser)?);
+    let last = if timing {
+        serde_json::to_string(&SummaryLine { summary: *summary })
+    } else {
+        let s = summary;
+        serde_json::to_string(&UntimedSummaryLine {
+            summary: UntimedSummary {
+                balls: s.balls,
+                returned: s.returned,
+                unreturnable: s.unreturnable,
+                infeasible: s.infeasible,
+                failed: s.failed,
+            },
+        })
+    };
+    out.push_str(&last.map_err(ser)?);
     out.push('\n');
     Ok(out)
 }

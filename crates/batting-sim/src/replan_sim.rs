@@ -46,6 +46,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use batting_format::scenario::{DEFAULT_POSITION_SIGMA, DEFAULT_VELOCITY_SIGMA};
+use batting_planner::limits::HORIZON;
 use batting_planner::plan::{ImpactPlan, Plan};
 use batting_planner::replan::{ReplanOptions, Replanner, WarmGuess};
 use batting_planner::request::{BallSource, PaddleStart, PlanRequest};
@@ -55,12 +56,17 @@ use batting_planner::{Error, layers};
 use crate::robustness::SplitMix64;
 use crate::simulate::{CONTACT_HORIZON, SimulationReport};
 
-/// Settings of a closed-loop trial. [`Default`] gives the issue's values, documented on
+/// The fastest camera the replanning study simulates, Hz: ten times the ≈ 1 kHz of the
+/// fastest vision systems of table-tennis robots, and a cap on the measurements a trial
+/// simulates and keeps (at most 3 s × 10 kHz = 30,000).
+pub const MAX_CAMERA_RATE_HZ: f64 = 10_000.0;
+
+/// Settings of a closed-loop trial. [`Default`] gives the study's values, documented on
 /// each field.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ReplanConfig {
     /// Standard deviation of each measured position component, m (≥ 0; 0: exact
-    /// measurements). Default 0.002 (the issue's σ = 2 mm).
+    /// measurements). Default 0.002 (σ = 2 mm).
     pub position_sigma: f64,
     /// Measurement rate from t = 0, Hz (> 0). Default 500.
     pub camera_rate_hz: f64,
@@ -121,10 +127,43 @@ impl ReplanConfig {
                 return Err(bad(field, v, "finite and > 0"));
             }
         }
-        if let Some(hz) = self.replan_rate_hz
-            && !(hz.is_finite() && hz > 0.0)
-        {
-            return Err(bad("replan_rate_hz", hz, "finite and > 0 Hz"));
+        if self.camera_rate_hz > MAX_CAMERA_RATE_HZ {
+            return Err(Error::InvalidField {
+                field: "camera_rate_hz",
+                reason: format!(
+                    "{} Hz exceeds the accepted {MAX_CAMERA_RATE_HZ} Hz by {} Hz (every \
+                     measurement of a trial is simulated and kept)",
+                    self.camera_rate_hz,
+                    self.camera_rate_hz - MAX_CAMERA_RATE_HZ
+                ),
+            });
+        }
+        for (field, v) in [("window", self.window), ("startup", self.startup)] {
+            if v > HORIZON {
+                return Err(Error::InvalidField {
+                    field,
+                    reason: format!(
+                        "{v} s exceeds the prediction horizon of {HORIZON} s by {} s",
+                        v - HORIZON
+                    ),
+                });
+            }
+        }
+        if let Some(hz) = self.replan_rate_hz {
+            if !(hz.is_finite() && hz > 0.0) {
+                return Err(bad("replan_rate_hz", hz, "finite and > 0 Hz"));
+            }
+            if hz > self.camera_rate_hz {
+                return Err(Error::InvalidField {
+                    field: "replan_rate_hz",
+                    reason: format!(
+                        "{hz} Hz exceeds the camera rate {} Hz by {} Hz (a replan needs a new \
+                         measurement)",
+                        self.camera_rate_hz,
+                        hz - self.camera_rate_hz
+                    ),
+                });
+            }
         }
         Ok(())
     }

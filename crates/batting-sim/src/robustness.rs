@@ -6,7 +6,7 @@
 //! noise,
 //!
 //! - ball position p̂ = p + σ_p z_p, velocity v̂ = v + σ_v z_v, spin ω̂ = ω + σ_ω z_ω (each
-//!   z a standard normal 3-vector; the defaults are the issue's 2 mm, 0.05 m/s and
+//!   z a standard normal 3-vector; the defaults are 2 mm, 0.05 m/s and
 //!   0.1 ‖ω‖ per component);
 //! - optionally the drag coefficient C_D = a_d + b_d f (eq. 2a: both parts scaled by
 //!   1 + σ_drag z), the lift coefficient C_L = a_l + b_l f (eq. 2b: 1 + σ_lift z), and the
@@ -35,32 +35,32 @@ use nalgebra::Vector3;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use batting_planner::request::{BallSource, ContactModel, Method, PlanRequest};
+use batting_planner::request::{BackwardMethod, BallSource, ContactModel, PlanRequest};
 use batting_planner::{Error, Plan, plan};
 
 use crate::simulate::{Outcome, SimulationReport, simulate};
 
-/// The issue's default σ of the ball position, per component, m (2 mm: a stereo
+/// The default σ of the ball position, per component, m (2 mm: a stereo
 /// high-speed camera; also the track noise default, [`batting_format::scenario::DEFAULT_POSITION_SIGMA`]).
 pub const DEFAULT_SIGMA_POSITION: f64 = 0.002;
-/// The issue's default σ of the ball velocity, per component, m/s.
+/// The default σ of the ball velocity, per component, m/s.
 pub const DEFAULT_SIGMA_VELOCITY: f64 = 0.05;
-/// The issue's default σ of each spin component, relative to the spin's magnitude ‖ω‖.
+/// The default σ of each spin component, relative to the spin's magnitude ‖ω‖.
 pub const DEFAULT_SIGMA_SPIN_RELATIVE: f64 = 0.1;
-/// The issue's default number of trials.
+/// The default number of trials.
 pub const DEFAULT_TRIALS: usize = 1000;
 /// The most trials a study accepts: bounds its work and memory (each trial of each of the
 /// four variants keeps one [`TrialOutcome`]).
 pub const MAX_TRIALS: usize = 1_000_000;
-/// The landing-error thresholds the report counts, m (the issue's 5 cm and 10 cm).
+/// The landing-error thresholds the report counts, m (5 cm and 10 cm).
 pub const THRESHOLDS: [f64; 2] = [0.05, 0.10];
 
 /// The planner variants of the study's rows, in order: (method, contact).
-pub const VARIANTS: [(Method, ContactModel); 4] = [
-    (Method::Full, ContactModel::RadiusAware),
-    (Method::Full, ContactModel::Paper),
-    (Method::Liu, ContactModel::RadiusAware),
-    (Method::Liu, ContactModel::Paper),
+pub const VARIANTS: [(BackwardMethod, ContactModel); 4] = [
+    (BackwardMethod::Full, ContactModel::RadiusAware),
+    (BackwardMethod::Full, ContactModel::Paper),
+    (BackwardMethod::Liu, ContactModel::RadiusAware),
+    (BackwardMethod::Liu, ContactModel::Paper),
 ];
 
 /// Standard deviations of the belief's perturbation.
@@ -89,9 +89,9 @@ pub struct Sigmas {
 }
 
 impl Sigmas {
-    /// The issue's defaults for a ball of spin `spin` (rad/s): 2 mm, 0.05 m/s,
+    /// The defaults for a ball of spin `spin` (rad/s): 2 mm, 0.05 m/s,
     /// 0.1 ‖ω‖ rad/s, and exact model parameters.
-    pub fn issue_defaults(spin: &Vector3<f64>) -> Self {
+    pub fn defaults(spin: &Vector3<f64>) -> Self {
         Self {
             position: DEFAULT_SIGMA_POSITION,
             velocity: DEFAULT_SIGMA_VELOCITY,
@@ -421,7 +421,7 @@ pub struct Failures {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Row {
     /// Backward method.
-    pub method: Method,
+    pub method: BackwardMethod,
     /// Contact model.
     pub contact: ContactModel,
     /// Replanning rate, Hz: `null`, the plan is made once from the belief at t = 0.
@@ -503,7 +503,7 @@ pub fn error_kind(e: &Error) -> String {
 
 /// Summarises one variant's trials (in trial order) into its row.
 pub fn summarize(
-    method: Method,
+    method: BackwardMethod,
     contact: ContactModel,
     outcomes: &[TrialOutcome],
     nominal_landing_error_m: Option<f64>,
@@ -570,7 +570,11 @@ pub fn summarize(
 }
 
 /// The request of one variant: `truth` with the variant's method and contact model.
-pub fn variant_request(truth: &PlanRequest, method: Method, contact: ContactModel) -> PlanRequest {
+pub fn variant_request(
+    truth: &PlanRequest,
+    method: BackwardMethod,
+    contact: ContactModel,
+) -> PlanRequest {
     let mut req = truth.clone();
     req.method = method;
     req.contact = contact;

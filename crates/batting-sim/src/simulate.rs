@@ -107,6 +107,9 @@ pub fn simulate_motion(
     let p = &req.params;
     let (t0, s0) = truth;
     let r = p.ball.r;
+    // The first failure to evaluate the paddle's motion, reported after the flight (the
+    // event function cannot return it): a motion that cannot be evaluated is not a miss.
+    let motion_error: core::cell::Cell<Option<Error>> = core::cell::Cell::new(None);
     let events = Events {
         g: |t: f64, y: &SVector<f64, 6>| {
             // Signed distance of the ball centre from the paddle's front face, minus r.
@@ -115,7 +118,11 @@ pub fn simulate_motion(
                     let c = Vector3::new(y[0], y[1], y[2]);
                     [pose.normal().dot(&(c - pose.position)) - r]
                 }
-                Err(_) => [1.0],
+                Err(e) => {
+                    let first = motion_error.take().unwrap_or(e);
+                    motion_error.set(Some(first));
+                    [1.0]
+                }
             }
         },
         direction: [Direction::Falling],
@@ -148,8 +155,13 @@ pub fn simulate_motion(
         let model = FullModel::new(&p.ball, sa.spin);
         let sol =
             rk45::integrate_with_events(&model, ta, sa.to_vector(), tb, &opts, &events, |hit| {
-                let Ok(pose) = motion(hit.t) else {
-                    return Control::Continue;
+                let pose = match motion(hit.t) {
+                    Ok(pose) => pose,
+                    Err(e) => {
+                        let first = motion_error.take().unwrap_or(e);
+                        motion_error.set(Some(first));
+                        return Control::Stop;
+                    }
                 };
                 let c = Vector3::new(hit.y[0], hit.y[1], hit.y[2]);
                 let (_, d) = contact::distance_to_disc(&pose, p.paddle_radius, &c);
@@ -162,6 +174,9 @@ pub fn simulate_motion(
                     Control::Continue
                 }
             })?;
+        if let Some(e) = motion_error.take() {
+            return Err(e);
+        }
         if sol.stopped_by.is_some() {
             stopped = sol.stopped_by;
             spin = sa.spin;
@@ -197,7 +212,11 @@ pub fn simulate_motion(
         },
     )?;
     let after = BallState::new(before.position, after.velocity, after.spin);
-    let (t_land, p_land, net) = predict_return(
+    let batting_planner::stages::ReturnPrediction {
+        landing_time: t_land,
+        landing_position: p_land,
+        net_clearance: net,
+    } = predict_return(
         &p.ball,
         &after,
         hit.t,

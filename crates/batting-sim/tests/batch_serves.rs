@@ -183,7 +183,7 @@ fn json_lines_are_one_object_per_ball_then_the_summary() {
     let balls: Vec<BallRecord> = subset().into_iter().take(5).collect();
     let results: Vec<BallResult> = balls.iter().map(|b| batch::run_ball(&plane(), b)).collect();
     let summary = batch::summarize(&results);
-    let text = batch::json_lines(&results, &summary).unwrap();
+    let text = batch::json_lines(&results, &summary, true).unwrap();
     let lines: Vec<serde_json::Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -199,7 +199,7 @@ fn json_lines_are_one_object_per_ball_then_the_summary() {
             "plan_us",
         ];
         assert_eq!(l.as_object().unwrap().len(), keys.len());
-        // In the order in the text.
+        // In the order of the text.
         let at: Vec<usize> = keys
             .iter()
             .map(|k| raw.find(&format!("\"{k}\":")).unwrap())

@@ -12,7 +12,7 @@ fn printed_intermediate_values_are_reproduced() {
     let e = shared("paper-6-1-expected.json");
     // Printed to 4 digits; the paper's own integration (MATLAB ode45 at its default
     // tolerance) moves its velocities by up to 2.7e-4 (see ball-dynamics' Sec. 6.1 test),
-    // so the bound 5e-4 is the right one.
+    // so a bound of 5e-4 is the right one.
     let close = |a: &nalgebra::Vector3<f64>, b: nalgebra::Vector3<f64>, what: &str| {
         for i in 0..3 {
             assert!(
@@ -84,4 +84,27 @@ fn paper_contact_reproduces_the_printed_closed_loop_errors() {
     // The impact errors are geometric (r over the approach speed): within 10%.
     assert!((sim.impact_time_error.unwrap() - dt_i).abs() < 0.1 * dt_i);
     assert!((sim.impact_position_error.unwrap() - dp_i).abs() < 0.1 * dp_i);
+}
+
+#[test]
+fn a_paddle_motion_that_cannot_be_evaluated_is_reported_not_a_miss() {
+    let req = scenario("paper-6-1.json").to_request().unwrap();
+    let plan = plan(&req).unwrap();
+    // The planned motion, failing from half-way to the impact on.
+    let fails_after = 0.5 * plan.impact.time;
+    let out =
+        batting_sim::simulate::simulate_motion(&req, plan.ball_start, &[], &plan.impact, |t| {
+            if t < fails_after {
+                plan.motion.eval(t)
+            } else {
+                Err(batting_planner::Error::Capacity {
+                    what: "test motion",
+                    capacity: 0,
+                })
+            }
+        });
+    match out {
+        Err(batting_planner::Error::Capacity { what, .. }) => assert_eq!(what, "test motion"),
+        other => panic!("expected the motion's error, got {other:?}"),
+    }
 }

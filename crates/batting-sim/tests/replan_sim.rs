@@ -218,6 +218,23 @@ fn bad_settings_are_typed_errors() {
             "window",
         ),
         (ReplanConfig::replanning_at(-5.0), "replan_rate_hz"),
+        // The caps: a camera beyond 10 kHz, a replan rate beyond the camera's, a startup
+        // beyond the prediction horizon.
+        (
+            ReplanConfig {
+                camera_rate_hz: 1e12,
+                ..ReplanConfig::default()
+            },
+            "camera_rate_hz",
+        ),
+        (ReplanConfig::replanning_at(1e9), "replan_rate_hz"),
+        (
+            ReplanConfig {
+                startup: 10.0,
+                ..ReplanConfig::default()
+            },
+            "startup",
+        ),
     ] {
         match run_trial(&req, &cfg, 0) {
             Err(Error::InvalidField { field: f, .. }) => assert_eq!(f, field),

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use ball_dynamics::{BallState, FlightOptions};
 use batting_format::Scenario;
-use batting_planner::request::{ContactModel, Method};
+use batting_planner::request::{BackwardMethod, ContactModel};
 use batting_planner::{Error, PlanRequest, plan};
 use batting_sim::robustness;
 use batting_sim::robustness::{
@@ -172,8 +172,8 @@ fn the_belief_is_the_truth_plus_sigma_times_fixed_draws() {
 }
 
 #[test]
-fn issue_defaults_scale_the_spin_sigma_with_the_spin() {
-    let s = Sigmas::issue_defaults(&Vector3::new(0.0, 150.0, 0.0));
+fn defaults_scale_the_spin_sigma_with_the_spin() {
+    let s = Sigmas::defaults(&Vector3::new(0.0, 150.0, 0.0));
     assert_eq!(
         (s.position, s.velocity, s.spin),
         (0.002, 0.05, DEFAULT_SIGMA_SPIN_RELATIVE * 150.0)
@@ -334,7 +334,7 @@ fn summaries_count_as_computed_by_hand() {
     o.push(failed(Stage::Simulate, early.clone()));
     o.push(failed(Stage::Plan, early.clone()));
     assert_eq!(o.len(), 108);
-    let row = robustness::summarize(Method::Full, ContactModel::Paper, &o, Some(1e-4));
+    let row = robustness::summarize(BackwardMethod::Full, ContactModel::Paper, &o, Some(1e-4));
     let p = row.landing_error_m;
     // Nearest rank over the 100 returned: the 50th, 90th and 99th smallest.
     assert_eq!(
@@ -364,7 +364,7 @@ fn summaries_count_as_computed_by_hand() {
     assert_eq!(row.nominal_landing_error_m, Some(1e-4));
 
     let none = robustness::summarize(
-        Method::Liu,
+        BackwardMethod::Liu,
         ContactModel::Paper,
         &[TrialOutcome::Missed],
         None,
@@ -434,7 +434,7 @@ fn the_study_is_the_same_for_any_order_and_parallelism() {
         drag: 0.05,
         lift: 0.1,
         restitution: 0.02,
-        ..Sigmas::issue_defaults(&state(&truth).spin)
+        ..Sigmas::defaults(&state(&truth).spin)
     };
     let serial = robustness::study(&truth, &cfg(10, sig), robustness::serial_runner).unwrap();
     let parallel = robustness::study(&truth, &cfg(10, sig), two_threads).unwrap();
