@@ -10,6 +10,10 @@
 //! is 2 (usage, file, parse or field error) or 1 (no plan exists, a solver failed, or the
 //! output could not be written).
 
+// The flags' doc comments are clap's help text, where `[m]`, `[m/s]`, `[Hz]` give a value's
+// unit; rustdoc would read them as links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 mod alloc;
 mod batch_cmd;
 mod bench;

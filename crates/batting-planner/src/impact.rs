@@ -67,7 +67,7 @@ pub enum Objective {
     PeakSpeed,
 }
 
-/// How the impact is chosen (validated; built by [`crate::Scenario::to_request`]).
+/// How the impact is chosen (validated; built from a scenario by `batting_format::Scenario::to_request`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum ImpactSelection {
     /// At the fixed time [`crate::PlanRequest::impact_time`] (the paper's).

@@ -1,5 +1,5 @@
 //! What a plan is: the impact, the paddle there, its commanded motion, the plan's checks
-//! of itself and the stage times. Made by [`crate::plan`] and [`crate::replan`].
+//! of itself and the stage times. Made by [`crate::plan()`] and [`crate::replan`].
 
 use ball_dynamics::BallState;
 use nalgebra::{Rotation3, Vector3};

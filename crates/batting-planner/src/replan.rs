@@ -2,7 +2,7 @@
 //! current time along the previous plan, to the impact a new ball estimate implies.
 //!
 //! At `t_now < t_i − ε` the vision system has a better estimate of the ball. The new plan
-//! runs the same composition as [`crate::plan`] (the seed paper's Figure 2: forward
+//! runs the same composition as [`crate::plan()`] (the seed paper's Figure 2: forward
 //! solution (7), backward solution (8), reset-map inverse (9)-(10), the SE(3) trajectory
 //! (12)-(16)), except that
 //!
@@ -43,7 +43,7 @@
 //! 2 final BVP integrations, against 4 flights and 3 + 6 integrations cold.
 //!
 //! The stages after the impact (backward solution, reset inverse, trajectory) are the
-//! planner's own (`planner::stroke_from`, which [`crate::plan`] runs from the request's
+//! planner's own (`planner::stroke_from`, which [`crate::plan()`] runs from the request's
 //! paddle at t = 0, cold); a replan runs them from the commanded state with the warm
 //! starts and the continuity check.
 
@@ -145,7 +145,7 @@ impl Replanner {
     ///
     /// # Errors
     /// [`Error::InvalidField`] (`t_now`) unless `previous`'s arc start ≤ `t_now` < its arc
-    /// end and `t_now` < the new `t_i − ε`; any error of [`crate::plan`]'s stages or
+    /// end and `t_now` < the new `t_i − ε`; any error of [`crate::plan()`]'s stages or
     /// checks (the early-contact check from `t_now`); a non-finite estimate is a
     /// ball-flight error.
     pub fn replan(

@@ -1,4 +1,4 @@
-//! The planner's request: what [`crate::plan`] is asked, in the planner's own types (SI
+//! The planner's request: what [`crate::plan()`] is asked, in the planner's own types (SI
 //! units, the paper's world frame, times on the request's clock).
 //!
 //! The file formats that produce a request (the scenario file) live above the planner; this

@@ -1,15 +1,15 @@
 //! The stages of the stroke (the seed paper's Figure 2), owned here and shared by a plan
-//! ([`crate::plan`]) and a replan ([`crate::replan::Replanner`]), neither of which reaches
+//! ([`crate::plan()`]) and a replan ([`crate::replan::Replanner`]), neither of which reaches
 //! into the other:
 //!
-//! - forward, eq. (7): the ball where it is known ([`known_ball`]);
+//! - forward, eq. (7): the ball where it is known (`known_ball`);
 //! - backward, eq. (8), or Liu et al. (2012)'s closed form: the post-impact velocity;
 //! - reset-map inverse, eqs. (9)-(10): the paddle at the impact;
 //! - trajectory, eqs. (12)-(16): the paddle's motion over `[t_0, t_i − ε]`, continuous with
 //!   the commanded state for a replan ([`CONTINUITY_TOLERANCE`]);
-//! - checks: the predicted return, no early contact, the paddle limits ([`check_plan`]).
+//! - checks: the predicted return, no early contact, the paddle limits (`check_plan`).
 //!
-//! [`stroke_from`] runs backward → reset inverse → trajectory from a [`StrokeStart`] (cold
+//! `stroke_from` runs backward → reset inverse → trajectory from a `StrokeStart` (cold
 //! for a plan, warm for a replan, [`WarmGuess`]).
 
 use std::time::Instant;

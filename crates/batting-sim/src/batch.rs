@@ -3,7 +3,7 @@
 //!
 //! Each ball is an incoming ball at t = 0 ([`BallRecord`]), read from a JSON array in our
 //! frame or in the frame of the DeepMind serves data set ([`Frame`], [`parse_balls`]). For
-//! each, [`run_ball`] plans the stroke ([`batting_planner::plan`] with the batch's [`BatchConfig`]),
+//! each, [`run_ball`] plans the stroke ([`batting_planner::plan()`] with the batch's [`BatchConfig`]),
 //! simulates it ([`crate::simulate()`]) and reports the outcome ([`BallResult`]);
 //! [`summarize`] counts the outcomes and the plan times. Nothing here runs in parallel or
 //! draws progress: the caller maps [`run_ball`] over the records however it likes (the

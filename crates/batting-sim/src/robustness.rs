@@ -13,7 +13,7 @@
 //!   restitutions: the paddle's normal e_r (eq. 5) and the table's e_t, each by its own
 //!   1 + σ_rest z;
 //!
-//! the stroke is planned from the belief ([`batting_planner::plan`]), and the truth is simulated: the
+//! the stroke is planned from the belief ([`batting_planner::plan()`]), and the truth is simulated: the
 //! TRUE ball under the TRUE parameters meets the paddle motion planned from the belief
 //! ([`simulate_truth`]). Each trial ends returned (with its landing point), missed (the
 //! ball never meets the paddle's face), or failed (the plan, or the simulation, errored;
