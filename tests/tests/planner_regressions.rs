@@ -1,15 +1,18 @@
-//! Failures the robustness tests found in `batting-planner` (issue 9), kept as regression
+//! Failures the robustness tests found in `batting-planner`, kept as regression
 //! tests: each is the minimal input of a property of `physical.rs` or `fuzz_fields.rs`
-//! that the planner broke when it was found. They fail until the planner is fixed; the
-//! assertions accept any fix (a typed error naming the quantity, or a correct result).
+//! that the planner once broke. They pin the fixes: each input now ends in a typed error
+//! naming the quantity at fault or in a correct, finite result (either is accepted), and a
+//! return of the old failure (a panic, a NaN inside an `Ok`, an untyped message) fails them.
 
-use batting_planner::output::{OutputOptions, PlanOutput};
-use batting_planner::simulate::Outcome;
-use batting_planner::{Scenario, plan, simulate};
-use e2e_tests::physical::names_a_quantity;
+use batting_format::Scenario;
+use batting_format::output::{OutputOptions, PlanOutput};
+use batting_planner::plan;
+use batting_sim::simulate;
+use batting_sim::simulate::Outcome;
+use e2e_tests::physical::names_the_fault;
 use e2e_tests::reference_scenario;
 
-/// The issue's landing tolerance for a plan flown closed loop, m.
+/// The landing tolerance for a plan flown closed loop, m.
 const LANDING_TOL: f64 = 1e-6;
 
 /// The physical property (`physical.rs`) on one scenario: an `Ok` plan lands within
@@ -19,7 +22,7 @@ fn lands_or_names_the_reason(json: &str) {
     match plan(&req) {
         Err(e) => {
             let m = e.to_string();
-            assert!(names_a_quantity(&m) && !m.contains('\n'), "{m}");
+            assert!(names_the_fault(&e) && !m.contains('\n'), "{m}");
         }
         Ok(p) => {
             let r = simulate(&req, &p).unwrap();
@@ -62,7 +65,7 @@ fn target_reached_rising_from_below_the_table_is_not_an_ok_plan() {
 #[test]
 fn huge_delta_gives_an_error_not_a_panic_or_an_unbounded_output() {
     let mut s = reference_scenario("paper-6-1.json");
-    s.parameters = Some(batting_planner::params::ParameterOverrides {
+    s.parameters = Some(batting_format::overrides::ParameterOverrides {
         delta: Some(f64::MAX),
         ..Default::default()
     });

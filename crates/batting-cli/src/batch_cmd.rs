@@ -1,22 +1,22 @@
 //! `batting batch FILE`: plans and simulates the stroke for each ball of a JSON array of
 //! incoming balls (in parallel over the balls), with one impact selection and target, and
 //! prints one line per ball and a summary. The per-ball work, the record formats and the
-//! summary are `batting_planner::batch`'s; this file parses the options, runs the balls on
+//! summary are `batting_sim::batch`'s; this file parses the options, runs the balls on
 //! rayon's pool with a progress bar, and renders the output.
 
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Read};
 use std::path::{Path, PathBuf};
 
-use batting_planner::batch::{
-    self, BallOutcome, BallRecord, BallResult, BatchConfig, Frame, Summary,
-};
-use batting_planner::scenario::{ImpactSpec, Objective, WorkspaceSpec};
+use batting_format::scenario::{ImpactSpec, WorkspaceSpec};
+use batting_planner::request::Objective;
+use batting_sim::batch;
+use batting_sim::batch::{BallOutcome, BallRecord, BallResult, BatchConfig, Frame, Summary};
 use clap::{Args, ValueEnum};
 use rayon::prelude::*;
 
-use crate::Failure;
-use crate::cli::Common;
+use crate::common::Common;
+use crate::failure::Failure;
 
 /// The largest input accepted, bytes (the 2,704 DeepMind serves take 0.7 MB).
 pub const MAX_BATCH_BYTES: u64 = 256 << 20;
@@ -92,6 +92,10 @@ pub struct BatchArgs {
     /// is the same for any count.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub threads: Option<u16>,
+    /// Leave the plan times (`plan_us`) out of the JSON lines and the summary, so that the
+    /// output is the same on every run.
+    #[arg(long)]
+    pub no_timing: bool,
     #[command(flatten)]
     pub common: Common,
 }
@@ -268,9 +272,9 @@ pub fn run(a: &BatchArgs) -> Result<String, Failure> {
     let results = run_all(&c, &records, a.threads)?;
     let summary = batch::summarize(&results);
     if let Some(path) = &a.plot {
-        let points: Vec<batting_planner::figures::BatchPoint> = results
+        let points: Vec<batting_figures::BatchPoint> = results
             .iter()
-            .map(|r| batting_planner::figures::BatchPoint {
+            .map(|r| batting_figures::BatchPoint {
                 impact: r.impact.as_ref().map(|i| {
                     nalgebra::Vector3::new(
                         i.ball_position[0],
@@ -284,7 +288,7 @@ pub fn run(a: &BatchArgs) -> Result<String, Failure> {
                 outcome: outcome_name(r.outcome).to_string(),
             })
             .collect();
-        batting_planner::figures::batch_landing_plot(
+        batting_figures::batch_landing_plot(
             &points,
             &format!(
                 "batch: {} balls, {} returned",
@@ -295,7 +299,8 @@ pub fn run(a: &BatchArgs) -> Result<String, Failure> {
         .map_err(|e| Failure::failed(format!("{}: {e}", path.display())))?;
     }
     if a.common.json {
-        batch::json_lines(&results, &summary).map_err(|e| Failure::failed(e.to_string()))
+        batch::json_lines(&results, &summary, !a.no_timing)
+            .map_err(|e| Failure::failed(e.to_string()))
     } else {
         Ok(table(&results, &summary))
     }

@@ -1,8 +1,5 @@
 //! Every parameter the planner uses, with the keys of `../shared/reference/parameters.md`.
 
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
-
 use crate::Error;
 
 /// The ball's, the paddle's and the stroke's parameters.
@@ -38,8 +35,29 @@ impl PlannerParameters {
 
     /// Checks every value's range.
     pub fn validate(&self) -> Result<(), Error> {
-        self.ball.validate()?;
-        self.paddle.validate()?;
+        // A parameter out of range is bad input: name it by its scenario key.
+        match self.ball.validate() {
+            Err(ball_dynamics::Error::InvalidParameter {
+                name,
+                value,
+                reason,
+            }) => {
+                return Err(Error::InvalidField {
+                    field: parameter_field(name),
+                    reason: format!("{value} {reason}"),
+                });
+            }
+            other => other?,
+        }
+        match self.paddle.validate() {
+            Err(reset_map::Error::InvalidParameter { name, value, range }) => {
+                return Err(Error::InvalidField {
+                    field: parameter_field(name),
+                    reason: format!("{value} must be {range}"),
+                });
+            }
+            other => other?,
+        }
         if self.paddle.r != self.ball.r {
             return Err(Error::InvalidField {
                 field: "parameters.r",
@@ -67,73 +85,22 @@ impl PlannerParameters {
     }
 }
 
-/// Overrides of [`PlannerParameters`], keyed as in parameters.md. Unknown keys are rejected.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ParameterOverrides {
-    /// Air density, kg/m³.
-    pub rho: Option<f64>,
-    /// Ball radius, m.
-    pub r: Option<f64>,
-    /// Ball mass, kg.
-    pub m: Option<f64>,
-    /// Gravity, m/s².
-    pub g: Option<f64>,
-    /// Drag coefficient, constant part.
-    pub a_d: Option<f64>,
-    /// Drag coefficient, spin-axis part.
-    pub b_d: Option<f64>,
-    /// Lift coefficient, constant part.
-    pub a_l: Option<f64>,
-    /// Lift coefficient, spin-axis part.
-    pub b_l: Option<f64>,
-    /// Paddle tangential coefficient, eq. (5).
-    pub e_v: Option<f64>,
-    /// Paddle normal restitution, eq. (5).
-    pub e_r: Option<f64>,
-    /// Paddle spin coefficient, 1/m², eq. (5).
-    pub e_w: Option<f64>,
-    /// Table restitution.
-    pub table_restitution: Option<f64>,
-    /// Table friction coefficient.
-    pub table_friction: Option<f64>,
-    /// Paddle disc radius, m.
-    pub paddle_radius: Option<f64>,
-    /// Trajectory end before the impact, s.
-    pub epsilon: Option<f64>,
-    /// Constant-velocity time after the impact, s.
-    pub delta: Option<f64>,
-    /// Paddle velocity decay rate, 1/s.
-    pub paddle_decay_rate: Option<f64>,
-}
-
-impl ParameterOverrides {
-    /// Applies the overrides to `base`; the result is not yet validated.
-    pub fn apply(&self, base: PlannerParameters) -> Result<PlannerParameters, Error> {
-        let mut p = base;
-        let set = |dst: &mut f64, v: Option<f64>| {
-            if let Some(v) = v {
-                *dst = v;
-            }
-        };
-        set(&mut p.ball.rho, self.rho);
-        set(&mut p.ball.r, self.r);
-        set(&mut p.paddle.r, self.r);
-        set(&mut p.ball.m, self.m);
-        set(&mut p.ball.g, self.g);
-        set(&mut p.ball.a_d, self.a_d);
-        set(&mut p.ball.b_d, self.b_d);
-        set(&mut p.ball.a_l, self.a_l);
-        set(&mut p.ball.b_l, self.b_l);
-        set(&mut p.paddle.e_v, self.e_v);
-        set(&mut p.paddle.e_r, self.e_r);
-        set(&mut p.paddle.e_w, self.e_w);
-        set(&mut p.ball.table_restitution, self.table_restitution);
-        set(&mut p.ball.table_friction, self.table_friction);
-        set(&mut p.paddle_radius, self.paddle_radius);
-        set(&mut p.epsilon, self.epsilon);
-        set(&mut p.delta, self.delta);
-        set(&mut p.paddle_decay_rate, self.paddle_decay_rate);
-        Ok(p)
+/// The scenario's path of a parameter key of parameters.md (`parameters.<key>`).
+fn parameter_field(key: &str) -> &'static str {
+    match key {
+        "rho" => "parameters.rho",
+        "r" => "parameters.r",
+        "m" => "parameters.m",
+        "g" => "parameters.g",
+        "a_d" => "parameters.a_d",
+        "b_d" => "parameters.b_d",
+        "a_l" => "parameters.a_l",
+        "b_l" => "parameters.b_l",
+        "e_v" => "parameters.e_v",
+        "e_r" => "parameters.e_r",
+        "e_w" => "parameters.e_w",
+        "table_restitution" => "parameters.table_restitution",
+        "table_friction" => "parameters.table_friction",
+        _ => "parameters",
     }
 }

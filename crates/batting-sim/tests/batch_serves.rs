@@ -2,14 +2,13 @@
 //! `../shared/data/deepmind/serves.json` (D'Ambrosio et al., ICRA 2025, CC-BY 4.0), in
 //! the plane mode (x = −0.2 m) and in a workspace box over our end of the table. Every
 //! returnable ball must get a plan whose closed-loop simulation lands within 1 mm of the
-//! target (issue 7); the results must not depend on the order the balls are run in; the
+//! target; the results must not depend on the order the balls are run in; the
 //! record parsing and the frame mapping are checked against the data set's README.
 
-use batting_planner::batch::{
-    self, BallId, BallOutcome, BallRecord, BallResult, BatchConfig, Frame,
-};
 use batting_planner::impact::{ImpactSelection, Workspace};
-use batting_planner::scenario::Objective;
+use batting_planner::request::Objective;
+use batting_sim::batch;
+use batting_sim::batch::{BallId, BallOutcome, BallRecord, BallResult, BatchConfig, Frame};
 use nalgebra::Vector3;
 
 const RECORDS: usize = 2704;
@@ -44,7 +43,7 @@ fn workspace() -> BatchConfig {
     }))
 }
 
-/// Issue 7's claim on one batch: no ball fails or is infeasible (there are no limits),
+/// The claim on one batch: no ball fails or is infeasible (there are no limits),
 /// so every ball is either unreturnable, with a reason, or returned within 1 mm.
 fn check_claim(results: &[BallResult], what: &str) {
     let s = batch::summarize(results);
@@ -184,7 +183,7 @@ fn json_lines_are_one_object_per_ball_then_the_summary() {
     let balls: Vec<BallRecord> = subset().into_iter().take(5).collect();
     let results: Vec<BallResult> = balls.iter().map(|b| batch::run_ball(&plane(), b)).collect();
     let summary = batch::summarize(&results);
-    let text = batch::json_lines(&results, &summary).unwrap();
+    let text = batch::json_lines(&results, &summary, true).unwrap();
     let lines: Vec<serde_json::Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -200,7 +199,7 @@ fn json_lines_are_one_object_per_ball_then_the_summary() {
             "plan_us",
         ];
         assert_eq!(l.as_object().unwrap().len(), keys.len());
-        // In the issue's order in the text.
+        // In the order of the text.
         let at: Vec<usize> = keys
             .iter()
             .map(|k| raw.find(&format!("\"{k}\":")).unwrap())
