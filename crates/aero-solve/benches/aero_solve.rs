@@ -4,8 +4,8 @@
 //! solver call (the track benches build their track outside the timed closure).
 
 use aero_solve::{
-    BackwardOptions, BackwardRequest, Measurement, Method, TrackOptions, backward, fit_track,
-    forward, landing, liu_backward,
+    BackwardOptions, BackwardRequest, Measurement, TrackOptions, backward, fit_track, forward,
+    landing, liu_backward,
 };
 use ball_dynamics::{BallState, FlightOptions, Parameters};
 use divan::{AllocProfiler, Bencher, black_box};
@@ -50,17 +50,6 @@ fn backward_sec_6_1_lm(bencher: Bencher) {
     let params = Parameters::serra2016();
     let req = sec_6_1();
     let opts = BackwardOptions::default();
-    bencher.bench(|| backward(black_box(&params), black_box(&req), black_box(&opts)).unwrap());
-}
-
-#[divan::bench]
-fn backward_sec_6_1_gauss_newton(bencher: Bencher) {
-    let params = Parameters::serra2016();
-    let req = sec_6_1();
-    let opts = BackwardOptions {
-        method: Method::GaussNewton,
-        ..BackwardOptions::default()
-    };
     bencher.bench(|| backward(black_box(&params), black_box(&req), black_box(&opts)).unwrap());
 }
 

@@ -53,18 +53,6 @@ impl BackwardRequest {
     }
 }
 
-/// The iteration used for eq. (8).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
-    /// MINPACK's Levenberg–Marquardt (`lmder`, the `levenberg-marquardt` crate) with the
-    /// variational Jacobian: the seed paper's method (it used MATLAB's `lsqcurvefit` and
-    /// Lourakis' levmar). The default.
-    LevenbergMarquardt,
-    /// Undamped Newton steps `δ = −J⁻¹ r` with the same Jacobian, halved (up to 8 times)
-    /// until the landing error decreases. Kept for comparison (crate docs, "Method").
-    GaussNewton,
-}
-
 /// Settings of [`backward`]. [`Default`] gives the values documented on each field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BackwardOptions {
@@ -85,16 +73,18 @@ pub struct BackwardOptions {
     pub max_speed: f64,
     /// Integration of the residual flights, which decide convergence: the landing error is
     /// that of [`crate::flight::propagate`] (the full model split at the kinks of `f`)
-    /// with these options. Default [`FlightOptions::planning`].
+    /// with these options. Default [`FlightOptions::planning`]. (A trial point after a miss
+    /// above 3e-4 m, which cannot land yet, is flown at 30 times these tolerances when
+    /// `landing_tolerance` ≤ 1e-6 m; such a flight never decides convergence.)
     pub flight: FlightOptions,
     /// Integration of the flights with variational equations, which give the Jacobian (and
     /// the residual of the initial guess, whose miss is centimetres). Default rtol = 1e-6,
     /// atol = 1e-8: the state is then good to ≈ 1e-8 m and the Jacobian to ≈ 1e-8 s,
     /// which changes a Newton step by a relative 1e-8, so the iteration still converges
-    /// quadratically, at a quarter of the steps of the planning tolerance.
+    /// quadratically, at a quarter of the steps of the planning tolerance. The first flight
+    /// of a cold start (at Liu's guess, centimetres off) uses at least rtol 1e-4 and
+    /// atol 1e-6.
     pub jacobian_integrator: rk45::Options,
-    /// The iteration. Default [`Method::LevenbergMarquardt`].
-    pub method: Method,
     /// A warm start: the post-impact velocity `v⁺` (m/s) to start from instead of Liu's
     /// closed form, e.g. the previous solution when replanning with a refined impact
     /// state. Default `None` (Liu's guess, as the paper does). The guess is first flown
@@ -134,7 +124,6 @@ impl Default for BackwardOptions {
                 max_steps: 20_000,
                 ..rk45::Options::default()
             },
-            method: Method::LevenbergMarquardt,
             initial_guess: None,
             initial_jacobian: None,
             watch: crate::flight::Watch::default(),
@@ -390,7 +379,7 @@ const PENALTY: f64 = 1e30;
 /// failed (the reason is kept in the tracker).
 type Eval = Option<BallState>;
 
-/// The state shared by both iterations: the flights, the best landing, the counters.
+/// The state of the iteration: the flights, the best landing, the counters.
 struct Tracker<'a> {
     params: &'a Parameters,
     req: &'a BackwardRequest,
@@ -406,7 +395,33 @@ struct Tracker<'a> {
     too_fast: Option<f64>,
     /// The last flight failure, reported if nothing better happens.
     failure: Option<Error>,
+    /// The miss (m) of the last flight of either kind, which decides whether the next
+    /// residual flight may be coarse (`COARSE_ABOVE`); 0 before the first (a first
+    /// residual flight, of a warm start's guess, is never coarse).
+    last_miss: f64,
+    /// Whether the next Jacobian flight is the first of a cold start (`FIRST_JACOBIAN_TOL`).
+    cold_first: bool,
 }
+
+/// A residual flight after a miss above this (m) is flown at `COARSE_FACTOR` times the
+/// tolerances of `BackwardOptions::flight`: from a miss `m` a Newton step lands within
+/// `≈ C m²` with `C ≈ 0.05 /m` (the Sec. 6.1 request: 4.1 cm, then 8.1e-5 m, then
+/// 4.7e-10 m), so after a miss above 3e-4 m the next point still misses by more than the
+/// 1e-9 m tolerance and its flight only steers the next step, for which an error of
+/// ≈ 3e-10 m is as good as 1e-11 m. Such a flight never decides convergence; if it lands
+/// within ten tolerances after all, the point is flown again at the full tolerances.
+const COARSE_ABOVE: f64 = 3e-4;
+/// Tolerance factor of the coarse residual flights: rtol 3e-9 for the planning 1e-10
+/// (about half the steps, step ∝ tol^{1/5}), a state good to ≈ 3e-10 m.
+const COARSE_FACTOR: f64 = 30.0;
+/// Coarse flights are used only for solves to at most this landing tolerance (m): the
+/// searches at 1e-3 m converge in one step and would gain nothing.
+const COARSE_TOLERANCES_BELOW: f64 = 1e-6;
+/// The first Jacobian flight of a cold start (at Liu's guess, centimetres off) uses at
+/// least this rtol (and a hundredth of it as atol, as the default's 1e-6 and 1e-8): its Newton step needs the Jacobian and
+/// the miss to about three digits (an error of 1e-4 of a 4 cm step is 4 µm, below the
+/// ≈ 80 µm the quadratic term leaves), at about 60 % of the steps of 1e-6.
+const FIRST_JACOBIAN_TOL: f64 = 1e-4;
 
 impl<'a> Tracker<'a> {
     fn new(params: &'a Parameters, req: &'a BackwardRequest, opts: &'a BackwardOptions) -> Self {
@@ -420,6 +435,8 @@ impl<'a> Tracker<'a> {
             jacobian: Matrix3::zeros(),
             too_fast: None,
             failure: None,
+            last_miss: 0.0,
+            cold_first: false,
         }
     }
 
@@ -433,11 +450,50 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    /// A residual flight at `v`.
+    /// A residual flight at `v`: coarse after a large miss (`COARSE_ABOVE`), else at
+    /// `BackwardOptions::flight`.
     fn residual(&mut self, v: &Vector3<f64>) -> Eval {
         if !self.speed_ok(v) {
             return None;
         }
+        if self.last_miss > COARSE_ABOVE && self.opts.landing_tolerance <= COARSE_TOLERANCES_BELOW {
+            let mut coarse = self.opts.flight;
+            coarse.integrator.rtol *= COARSE_FACTOR;
+            coarse.integrator.atol *= COARSE_FACTOR;
+            self.stats.residual_flights += 1;
+            match residual_flight(
+                self.params,
+                self.req,
+                v,
+                &coarse,
+                &crate::flight::Watch::default(),
+            ) {
+                Ok((end, stats, _)) => {
+                    self.stats.add(&stats);
+                    let miss = (end.position - self.req.target).norm();
+                    if miss > 10.0 * self.opts.landing_tolerance {
+                        self.last_miss = miss;
+                        // The best miss so far, for the errors' reports: it cannot pass
+                        // the landing test (above ten tolerances), so no answer comes from
+                        // a coarse flight.
+                        if self.best.as_ref().is_none_or(|b| miss < b.2) {
+                            self.best = Some((*v, end, miss));
+                            self.best_crossings = crate::flight::Crossings::default();
+                        }
+                        return Some(end);
+                    }
+                }
+                Err(e) => {
+                    self.failure = Some(e);
+                    return None;
+                }
+            }
+        }
+        self.fine_residual(v)
+    }
+
+    /// A residual flight at `v` at `BackwardOptions::flight`.
+    fn fine_residual(&mut self, v: &Vector3<f64>) -> Eval {
         self.stats.residual_flights += 1;
         match residual_flight(
             self.params,
@@ -449,6 +505,7 @@ impl<'a> Tracker<'a> {
             Ok((end, stats, crossings)) => {
                 self.stats.add(&stats);
                 let miss = (end.position - self.req.target).norm();
+                self.last_miss = miss;
                 if self.best.as_ref().is_none_or(|b| miss < b.2) {
                     self.best = Some((*v, end, miss));
                     self.best_crossings = crossings;
@@ -468,11 +525,18 @@ impl<'a> Tracker<'a> {
             return None;
         }
         self.stats.jacobian_flights += 1;
-        match jacobian_flight(self.params, self.req, v, &self.opts.jacobian_integrator) {
+        let mut integrator = self.opts.jacobian_integrator;
+        if core::mem::take(&mut self.cold_first) {
+            integrator.rtol = integrator.rtol.max(FIRST_JACOBIAN_TOL);
+            integrator.atol = integrator.atol.max(FIRST_JACOBIAN_TOL / 100.0);
+        }
+        match jacobian_flight(self.params, self.req, v, &integrator) {
             Ok((end, jac, stats)) => {
                 self.stats.add(&stats);
                 self.jacobian = jac;
-                Some((end.position - self.req.target, jac))
+                let miss = end.position - self.req.target;
+                self.last_miss = miss.norm();
+                Some((miss, jac))
             }
             Err(e) => {
                 self.failure = Some(e);
@@ -646,54 +710,6 @@ fn solve_lm(
     problem.tracker.into_inner().finish(iterations, capped)
 }
 
-fn solve_gauss_newton(
-    mut tracker: Tracker<'_>,
-    x0: Vector3<f64>,
-    known_miss: Option<Vector3<f64>>,
-) -> Result<BackwardSolution, (Error, BackwardStats)> {
-    let Some((coarse_miss, mut jac)) = tracker.jacobian(&x0) else {
-        return tracker.finish(0, false);
-    };
-    let mut miss = known_miss.unwrap_or(coarse_miss);
-    let mut x = x0;
-    let mut iterations = 1;
-    loop {
-        let Some(step) = jac.lu().solve(&miss) else {
-            return tracker.finish(iterations, false);
-        };
-        let err = miss.norm();
-        let mut t = 1.0;
-        let mut accepted = None;
-        for _ in 0..=8 {
-            let trial = x - step * t;
-            if let Some(end) = tracker.residual(&trial) {
-                let m = end.position - tracker.req.target;
-                if m.norm() < err {
-                    accepted = Some((trial, m));
-                    break;
-                }
-            }
-            t *= 0.5;
-        }
-        let Some((xn, m)) = accepted else {
-            return tracker.finish(iterations, false);
-        };
-        x = xn;
-        miss = m;
-        if tracker.converged() {
-            return tracker.finish(iterations, false);
-        }
-        if iterations >= tracker.opts.max_iterations {
-            return tracker.finish(iterations, true);
-        }
-        iterations += 1;
-        let Some((_, j)) = tracker.jacobian(&x) else {
-            return tracker.finish(iterations, false);
-        };
-        jac = j;
-    }
-}
-
 /// The aerodynamic backward solution, eq. (8) of the seed paper: the post-impact velocity
 /// `v⁺` such that the ball, leaving `p_B^i` with `v⁺` and the spin `ω⁺(v⁺)` (wanted
 /// `ω_y⁺`, `ω_z⁺`; `ω_x⁺` from `ṽᵀ ω̃ = 0`), is at the target after `flight_time` under the
@@ -701,7 +717,7 @@ fn solve_gauss_newton(
 ///
 /// Started from Liu's closed form ([`liu_backward`]), as the paper does, or from
 /// `opts.initial_guess` (a warm start, falling back to Liu's guess if it fails); iterated with
-/// Levenberg–Marquardt (or [`Method::GaussNewton`]) on the variational Jacobian until the
+/// Levenberg–Marquardt on the variational Jacobian until the
 /// landing error of a [`crate::flight::propagate`] flight is at most
 /// `opts.landing_tolerance`. Free flight only: the table, the net and bounces are the
 /// caller's to check. Nothing is allocated.
@@ -765,6 +781,7 @@ pub fn backward(
     let guess = liu_backward(params, req)?.velocity_after;
     let mut tracker = Tracker::new(params, req, opts);
     tracker.stats = spent;
+    tracker.cold_first = true;
     let mut sol = iterate(tracker, guess, None).map_err(|(e, _)| e)?;
     if opts.initial_guess.is_some() {
         sol.warm_start = WarmStart::FellBack;
@@ -772,15 +789,12 @@ pub fn backward(
     Ok(sol)
 }
 
-/// The chosen iteration from `x0` (with its miss, if a residual flight already measured
-/// it); on failure, the error with the work done.
+/// The Levenberg–Marquardt iteration from `x0` (with its miss, if a residual flight
+/// already measured it); on failure, the error with the work done.
 fn iterate(
     tracker: Tracker<'_>,
     x0: Vector3<f64>,
     known_miss: Option<Vector3<f64>>,
 ) -> Result<BackwardSolution, (Error, BackwardStats)> {
-    match tracker.opts.method {
-        Method::LevenbergMarquardt => solve_lm(tracker, x0, known_miss),
-        Method::GaussNewton => solve_gauss_newton(tracker, x0, known_miss),
-    }
+    solve_lm(tracker, x0, known_miss)
 }

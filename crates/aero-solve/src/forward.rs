@@ -264,15 +264,58 @@ fn initial_guess(track: &[Measurement]) -> Result<Vector6<f64>, Error> {
     Ok(x)
 }
 
-/// The whitened least-squares problem at one state, reduced to its normal equations:
-/// `h = JᵀJ`, `g = Jᵀr`, `s = rᵀr`, and the unwhitened sums of squares.
+/// The whitened least-squares problem at one state, reduced without forming the normal
+/// equations: the upper-triangular factor `R̃` (7×7) of the QR factorisation of the
+/// whitened rows `[J | r]` of every measurement, built one row at a time by Givens rotations
+/// (`R̃ᵀR̃ = [J | r]ᵀ[J | r]`), with `h = JᵀJ = RᵀR` (`R` its leading 6×6 block), `s = rᵀr`
+/// and the unwhitened sums of squares.
 #[derive(Debug, Clone, Copy)]
 struct Normal {
+    qr: [[f64; 7]; 7],
     h: Matrix6<f64>,
-    g: Vector6<f64>,
     s: f64,
     position_ss: f64,
     velocity_ss: f64,
+}
+
+/// Folds the row `w` into the upper-triangular `r` by Givens rotations (the row update of
+/// MINPACK's `rwupdt`, Moré, Garbow & Hillstrom 1980, in the overflow-safe form with
+/// `cot`/`tan`): afterwards `rᵀr` has gained `wᵀw`.
+fn givens_row(r: &mut [[f64; 7]; 7], mut w: [f64; 7]) {
+    for k in 0..7 {
+        let b = w[k];
+        if b == 0.0 {
+            continue;
+        }
+        let a = r[k][k];
+        let (cos, sin) = if a.abs() < b.abs() {
+            let cot = a / b;
+            let sin = 0.5 / (0.25 + 0.25 * cot * cot).sqrt();
+            (sin * cot, sin)
+        } else {
+            let tan = b / a;
+            let cos = 0.5 / (0.25 + 0.25 * tan * tan).sqrt();
+            (cos, cos * tan)
+        };
+        r[k][k] = cos * a + sin * b;
+        for j in k + 1..7 {
+            let t = cos * r[k][j] + sin * w[j];
+            w[j] = cos * w[j] - sin * r[k][j];
+            r[k][j] = t;
+        }
+    }
+}
+
+/// Folds the whitened rows of one measured triple (`jac` rows of `J`, `res` entries of `r`).
+fn add_rows(r: &mut [[f64; 7]; 7], jac: &nalgebra::Matrix3x6<f64>, res: &Vector3<f64>) {
+    for i in 0..3 {
+        let mut w = [0.0; 7];
+        for j in 0..6 {
+            w[j] = jac[(i, j)];
+        }
+        w[6] = res[i];
+        givens_row(r, w);
+    }
 }
 
 /// Flies the state `x` at the last measurement time backward over the track with its
@@ -286,8 +329,8 @@ fn normal_equations(
     stats: &mut rk45::Stats,
 ) -> Result<Normal, Error> {
     let mut n = Normal {
+        qr: [[0.0; 7]; 7],
         h: Matrix6::zeros(),
-        g: Vector6::zeros(),
         s: 0.0,
         position_ss: 0.0,
         velocity_ss: 0.0,
@@ -298,16 +341,14 @@ fn normal_equations(
         let dp = Vector3::new(y[0], y[1], y[2]) - m.position;
         let jp = phi.fixed_rows::<3>(0) / sp;
         let rp = dp / sp;
-        n.h += jp.transpose() * jp;
-        n.g += jp.transpose() * rp;
+        add_rows(&mut n.qr, &jp, &rp);
         n.s += rp.norm_squared();
         n.position_ss += dp.norm_squared();
         if let Some(v) = &m.velocity {
             let dv = Vector3::new(y[3], y[4], y[5]) - v;
             let jv = phi.fixed_rows::<3>(3) / sv;
             let rv = dv / sv;
-            n.h += jv.transpose() * jv;
-            n.g += jv.transpose() * rv;
+            add_rows(&mut n.qr, &jv, &rv);
             n.s += rv.norm_squared();
             n.velocity_ss += dv.norm_squared();
         }
@@ -362,7 +403,29 @@ fn normal_equations(
         stats.rejected_steps += s.rejected_steps;
         stats.function_evaluations += s.function_evaluations;
     }
+    let mut r = Matrix6::zeros();
+    for i in 0..6 {
+        for j in i..6 {
+            r[(i, j)] = n.qr[i][j];
+        }
+    }
+    n.h = r.transpose() * r;
     Ok(n)
+}
+
+/// The 7 reduced residuals `(Qᵀ r, ρ)` and the 7×6 reduced Jacobian `(R; 0)` of `n`
+/// (`TrackProblem`).
+fn reduced(n: &Normal) -> (SVector<f64, 7>, SMatrix<f64, 7, 6>) {
+    let mut r = SVector::<f64, 7>::zeros();
+    let mut j = SMatrix::<f64, 7, 6>::zeros();
+    for i in 0..6 {
+        for k in i..6 {
+            j[(i, k)] = n.qr[i][k];
+        }
+        r[i] = n.qr[i][6];
+    }
+    r[6] = n.qr[6][6].abs();
+    (r, j)
 }
 
 /// Residuals of a trial point whose flight failed (see the backward solution's).
@@ -371,11 +434,13 @@ const PENALTY: f64 = 1e30;
 /// Eq. (7), generalised, as a `levenberg-marquardt` problem over the 6 state components.
 ///
 /// The residual vector of all measurements (up to `6 × MAX_TRACK_LEN` entries) is never
-/// stored: with `J = Q R` (thin QR), `‖J δ − r‖² = ‖R δ − Qᵀ r‖² + ‖r‖² − ‖Qᵀ r‖²`, so the
-/// 7 residuals `(Qᵀ r, (‖r‖² − ‖Qᵀ r‖²)^{1/2})` with the 7×6 Jacobian `(R; 0)` have the same
-/// norm, gradient `Jᵀ r` and Gauss–Newton matrix `JᵀJ` as the full problem, at every point
-/// — and that is all MINPACK uses. `R` is the Cholesky factor of `JᵀJ`,
-/// `Qᵀ r = R⁻ᵀ Jᵀ r`.
+/// stored: with `J = Q R` (thin QR), `‖J δ − r‖² = ‖R δ − Qᵀ r‖² + ρ²`, `ρ = ‖r − Q Qᵀ r‖`,
+/// so the 7 residuals `(Qᵀ r, ρ)` with the 7×6 Jacobian `(R; 0)` have the same norm,
+/// gradient `Jᵀ r` and Gauss–Newton matrix `JᵀJ` as the full problem, at every point — and
+/// that is all MINPACK uses. All three come from the QR factorisation of `[J | r]` built
+/// row by row (`Normal`): `R`, `Qᵀ r` and `ρ = |R̃₇₇|` are its blocks. `ρ` is therefore
+/// computed, not recovered as `(‖r‖² − ‖Qᵀ r‖²)^{1/2}`, which cancels catastrophically
+/// (an absolute error of ≈ `√ε ‖r‖`) when the track is nearly exact and `ρ ≪ ‖r‖`.
 struct TrackProblem<'a> {
     params: &'a Parameters,
     track: &'a [Measurement],
@@ -405,20 +470,9 @@ impl TrackProblem<'_> {
             &mut self.stats,
         ) {
             Ok(n) => {
-                let mut r = SVector::<f64, 7>::zeros();
-                let reduced = n.h.cholesky().and_then(|chol| {
-                    let l = chol.l();
-                    let z = l.solve_lower_triangular(&n.g)?;
-                    let mut j = SMatrix::<f64, 7, 6>::zeros();
-                    j.fixed_rows_mut::<6>(0).copy_from(&l.transpose());
-                    r.fixed_rows_mut::<6>(0).copy_from(&z);
-                    r[6] = (n.s - z.norm_squared()).max(0.0).sqrt();
-                    Some(j)
-                });
-                if reduced.is_none() {
-                    // Singular JᵀJ: keep the norm right; the Jacobian is refused below.
-                    r[6] = n.s.sqrt();
-                }
+                let (r, j) = reduced(&n);
+                // A singular JᵀJ (no Cholesky factor) refuses the Jacobian below.
+                let reduced = n.h.cholesky().map(|_| j);
                 Some((n, r, reduced))
             }
             Err(e) => {
@@ -636,4 +690,79 @@ pub fn forward(
         covariance,
         fit,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows of the whitened problem: `K` rows of `J` (6 columns) and of `r`.
+    const K: usize = 93;
+
+    /// A deterministic pseudo-random number in [−1, 1) (SplitMix64).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    }
+
+    /// A near-exact track: `r = J δ + e` with `e ⊥ range(J)` and `‖e‖ = 1e-10 ‖J δ‖`, the
+    /// situation of a fit one small step from the solution of an almost noise-free track.
+    /// The row-by-row QR gives `ρ = ‖e‖` to round-off; `(‖r‖² − ‖Qᵀ r‖²)^{1/2}` would
+    /// not (its absolute error is ≈ `√ε ‖r‖` ≈ 1e-7 here, a thousand times `ρ`).
+    #[test]
+    fn orthogonal_residual_of_a_near_exact_track_is_computed_not_cancelled() {
+        let mut seed = 0x7261_636b;
+        let j = SMatrix::<f64, K, 6>::from_fn(|_, _| uniform(&mut seed));
+        let v = SMatrix::<f64, K, 1>::from_fn(|_, _| uniform(&mut seed));
+        let delta = Vector6::from_fn(|_, _| uniform(&mut seed));
+        // e = v − J (JᵀJ)⁻¹ Jᵀ v, orthogonal to range(J) to ≈ ε ‖v‖ cond(J) before scaling.
+        let coef = (j.transpose() * j)
+            .cholesky()
+            .unwrap()
+            .solve(&(j.transpose() * v));
+        let e0 = v - j * coef;
+        let jd = j * delta;
+        let e = e0 * (1e-10 * jd.norm() / e0.norm());
+        let r = jd + e;
+        let mut qr = [[0.0; 7]; 7];
+        for i in 0..K {
+            let mut w = [0.0; 7];
+            for c in 0..6 {
+                w[c] = j[(i, c)];
+            }
+            w[6] = r[i];
+            givens_row(&mut qr, w);
+        }
+        let n = Normal {
+            qr,
+            h: Matrix6::zeros(),
+            s: r.norm_squared(),
+            position_ss: 0.0,
+            velocity_ss: 0.0,
+        };
+        let (res, jac) = reduced(&n);
+        // Backward stability of Givens QR (and of forming r): an absolute error of a small
+        // multiple of ε (‖r‖ + ‖J‖_F ‖δ‖); 1e3 covers the K = 93 rows with margin.
+        let scale = r.norm() + j.norm() * delta.norm();
+        let tol = 1e3 * f64::EPSILON * scale;
+        let rho = res[6];
+        assert!(
+            (rho - e.norm()).abs() <= tol,
+            "rho {rho:e} against |e| {:e} (tolerance {tol:e})",
+            e.norm()
+        );
+        // The reduced problem keeps the norm and the Gauss–Newton matrix of the full one.
+        assert!((res.norm() - r.norm()).abs() <= tol);
+        let h = jac.transpose() * jac;
+        let h_full = j.transpose() * j;
+        assert!((h - h_full).amax() <= 1e3 * f64::EPSILON * h_full.amax());
+        // What the cancelling formula gives here, for the record: far from ρ.
+        let z = res.fixed_rows::<6>(0).norm_squared();
+        let cancelled = (n.s - z).max(0.0).sqrt();
+        assert!((cancelled - e.norm()).abs() > 10.0 * tol);
+    }
 }

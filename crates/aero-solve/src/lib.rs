@@ -35,29 +35,32 @@
 //!   and tolerances 30 ε, which never stop this zero-residual problem before the landing
 //!   test does; `patience = max_iterations`. The landing test is made at each accepted
 //!   point, where MINPACK asks for the Jacobian: the problem then ends the minimisation.
-//! - **Two kinds of flight.** The residual of every trial point is a plain full-model
-//!   flight at [`ball_dynamics::FlightOptions::planning`] (rtol 1e-10) — the accuracy the
-//!   landing test needs. The Jacobian comes from a separate flight of the 24-component
+//! - **Three kinds of flight.** The residual of a trial point that may be the answer is a
+//!   plain full-model flight at [`ball_dynamics::FlightOptions::planning`] (rtol 1e-10) —
+//!   the accuracy the landing test needs. After a miss above 3e-4 m the next trial point
+//!   cannot land yet (a Newton step leaves ≈ 0.05 m⁻¹ × miss², more than the 1e-9 m
+//!   tolerance), so its flight only steers the next step and is flown at 30 times the
+//!   tolerances (rtol 3e-9, a state good to ≈ 3e-10 m, about half the steps); such a flight
+//!   never decides convergence (one that lands within ten tolerances after all is flown
+//!   again at the full ones). The Jacobian comes from a separate flight of the 24-component
 //!   variational system at rtol 1e-6 (state good to ≈ 1e-8 m, Jacobian to ≈ 1e-8 s), flown
 //!   only at accepted points that have not landed yet; that flight's miss is also the
-//!   residual of the initial guess (centimetres off, so 1e-8 m does not matter). A Newton
-//!   step with a Jacobian good to a relative 1e-8 converges as fast as with the exact one;
-//!   the coarse flight takes about a quarter of the steps (9 against 32 for Sec. 6.1).
+//!   residual of the initial guess — whose flight, centimetres off, is at rtol 1e-4 (its
+//!   Newton step needs three digits). A Newton step with a Jacobian good to a relative 1e-8
+//!   converges as fast as with the exact one.
 //!   The Sec. 6.1 request takes 2 iterations: Liu's guess misses by 4.1 cm in the full
 //!   model, then 8.1e-5 m, then 4.7e-10 m — 4 flights in all.
 //! - **Kinks.** With sidespin the flights are integrated in pieces between the kinks of
 //!   `f` ([`flight`]); without that, a flight across one is nanometres off and its landing
 //!   point is not smooth in `v⁺` at the 1e-9 m level.
-//! - **Gauss–Newton, measured.** [`Method::GaussNewton`] (undamped Newton steps with
-//!   halving) does the same flights: on 3000 random requests (the test generator's
-//!   ranges, sidespin included) both took 2 iterations on 318, 3 on 2681 and 4 on 1 —
-//!   the same count on every request — and they time equal (Sec. 6.1: 29.3 µs
-//!   Gauss–Newton, 29.8 µs LM, median; over the 3000: 62 against 64 µs median). Near the
-//!   solution MINPACK's LM takes the Gauss–Newton step (λ = 0 inside the trust region),
-//!   so nothing is to be gained; LM stays the default:
-//!   it is the paper's method, and its trust region is the safer of the two far from the
-//!   solution. A stall (the best landing error not halved in 8 iterations) ends LM with
-//!   [`Error::Unreachable`].
+//! - **Gauss–Newton, measured and removed.** Undamped Newton steps with halving did the
+//!   same flights as LM: on 3000 random requests (the test generator's ranges, sidespin
+//!   included) the same iteration count on every request, and equal times (the
+//!   measurements are in the repository's `docs/PERFORMANCE.md`). Near the solution
+//!   MINPACK's LM takes the Gauss–Newton step (λ = 0 inside the trust region), so nothing
+//!   was gained, and LM — the paper's method, whose trust region is the safer of the two
+//!   far from the solution — is the only iteration. A stall (the best landing error not
+//!   halved in 8 iterations) ends it with [`Error::Unreachable`].
 //!
 //! ## Warm start
 //!
@@ -148,7 +151,7 @@ pub mod variational;
 
 pub use backward::{
     BackwardOptions, BackwardRequest, BackwardSolution, BackwardStats, Landing, LiuSolution,
-    MAX_CHORD_STEPS, MIN_LANDING_TOLERANCE, Method, WarmStart, backward, landing, liu_backward,
+    MAX_CHORD_STEPS, MIN_LANDING_TOLERANCE, WarmStart, backward, landing, liu_backward,
 };
 pub use error::Error;
 pub use forward::{

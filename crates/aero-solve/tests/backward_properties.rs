@@ -6,7 +6,7 @@ mod common;
 
 use std::cell::Cell;
 
-use aero_solve::{BackwardOptions, BackwardRequest, Error, Method, backward, liu_backward};
+use aero_solve::{BackwardOptions, BackwardRequest, Error, backward, liu_backward};
 use ball_dynamics::{BallState, FlightOptions, Parameters, propagate};
 use common::{request, runner};
 use nalgebra::Vector3;
@@ -54,9 +54,9 @@ fn random_reachable_requests_converge_from_liu_and_land() {
     let most_iterations = Cell::new(0usize);
     runner("random_requests", 128, 21)
         .run(&request(), |req| {
-            for method in [Method::LevenbergMarquardt, Method::GaussNewton] {
+            {
+                let method = "LM";
                 let opts = BackwardOptions {
-                    method,
                     ..BackwardOptions::default()
                 };
                 let sol = backward(&params, &req, &opts);
@@ -136,10 +136,10 @@ fn sec_6_1() -> BackwardRequest {
 
 #[test]
 fn iteration_cap_is_not_converged_with_the_best_residual() {
-    for method in [Method::LevenbergMarquardt, Method::GaussNewton] {
+    {
+        let method = "LM";
         let opts = BackwardOptions {
             max_iterations: 1,
-            method,
             ..BackwardOptions::default()
         };
         match backward(&Parameters::serra2016(), &sec_6_1(), &opts) {
@@ -196,9 +196,9 @@ fn target_needing_a_singular_spin_is_unreachable() {
         target: Vector3::new(-0.05, 0.7, 0.02),
         flight_time: 0.5,
     };
-    for method in [Method::LevenbergMarquardt, Method::GaussNewton] {
+    {
+        let method = "LM";
         let opts = BackwardOptions {
-            method,
             ..BackwardOptions::default()
         };
         match backward(&Parameters::serra2016(), &req, &opts) {
@@ -381,7 +381,7 @@ fn garbage_never_panics() {
     let ran = Cell::new(0u32);
     let strategy = (proptest::collection::vec(wild, 14), any::<bool>());
     runner("garbage", 128, 23)
-        .run(&strategy, |(x, gn)| {
+        .run(&strategy, |(x, _)| {
             let req = BackwardRequest {
                 impact_position: Vector3::new(x[0], x[1], x[2]),
                 velocity_before: Vector3::new(x[3], x[4], x[5]),
@@ -392,11 +392,6 @@ fn garbage_never_panics() {
                 flight_time: x[13].abs() / 10.0,
             };
             let opts = BackwardOptions {
-                method: if gn {
-                    Method::GaussNewton
-                } else {
-                    Method::LevenbergMarquardt
-                },
                 ..BackwardOptions::default()
             };
             if let Ok(sol) = backward(&params, &req, &opts) {

@@ -5,7 +5,7 @@
 mod common;
 
 use aero_solve::{
-    BackwardOptions, BackwardRequest, Measurement, Method, TrackOptions, backward, forward,
+    BackwardOptions, BackwardRequest, Measurement, TrackOptions, backward, forward,
     forward_from_state, landing, liu_backward,
 };
 use ball_dynamics::{BallState, FlightOptions, Parameters, propagate};
@@ -45,9 +45,9 @@ fn backward_reproduces_printed_post_impact_velocity_and_lands() {
     let params = Parameters::serra2016();
     let req = request();
     let expected = vec3(&shared("paper-6-1-expected.json")["impact_ball_velocity_after"]);
-    for method in [Method::LevenbergMarquardt, Method::GaussNewton] {
+    {
+        let method = "LM";
         let opts = BackwardOptions {
-            method,
             ..BackwardOptions::default()
         };
         let sol = backward(&params, &req, &opts).unwrap();

@@ -467,28 +467,49 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
             let y = self.y;
             let k1 = self.k1;
             let f = |tt: f64, yy: &SVector<f64, N>| self.sys.rhs(tt, yy);
-            // Dormand & Prince (1980), Table 5.2 of Hairer–Nørsett–Wanner.
-            let k2 = f(t + C2 * hs, &(y + k1 * (hs * A21)));
-            let k3 = f(t + C3 * hs, &(y + (k1 * A31 + k2 * A32) * hs));
-            let k4 = f(t + C4 * hs, &(y + (k1 * A41 + k2 * A42 + k3 * A43) * hs));
+            // Dormand & Prince (1980), Table 5.2 of Hairer–Nørsett–Wanner. Each stage's
+            // argument is formed component by component in one pass (no temporary vector
+            // per term), with the operations in the order of the vector expression
+            // `y + (k1 a1 + k2 a2 + …) h`, so the results are the same to the bit.
+            let k2 = f(
+                t + C2 * hs,
+                &SVector::from_fn(|i, _| y[i] + k1[i] * (hs * A21)),
+            );
+            let k3 = f(
+                t + C3 * hs,
+                &SVector::from_fn(|i, _| y[i] + (k1[i] * A31 + k2[i] * A32) * hs),
+            );
+            let k4 = f(
+                t + C4 * hs,
+                &SVector::from_fn(|i, _| y[i] + (k1[i] * A41 + k2[i] * A42 + k3[i] * A43) * hs),
+            );
             let k5 = f(
                 t + C5 * hs,
-                &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * hs),
+                &SVector::from_fn(|i, _| {
+                    y[i] + (k1[i] * A51 + k2[i] * A52 + k3[i] * A53 + k4[i] * A54) * hs
+                }),
             );
             let k6 = f(
                 t + hs,
-                &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * hs),
+                &SVector::from_fn(|i, _| {
+                    y[i] + (k1[i] * A61 + k2[i] * A62 + k3[i] * A63 + k4[i] * A64 + k5[i] * A65)
+                        * hs
+                }),
             );
-            let y_new = y + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * hs;
+            let y_new = SVector::<f64, N>::from_fn(|i, _| {
+                y[i] + (k1[i] * A71 + k3[i] * A73 + k4[i] * A74 + k5[i] * A75 + k6[i] * A76) * hs
+            });
             let t_new = if last { self.t_end } else { t + hs };
             let k7 = f(t_new, &y_new);
             self.stats.function_evaluations += 6;
 
-            let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * hs;
             let mut err = 0.0;
             for i in 0..N {
+                let e =
+                    (k1[i] * E1 + k3[i] * E3 + k4[i] * E4 + k5[i] * E5 + k6[i] * E6 + k7[i] * E7)
+                        * hs;
                 let sc = self.scale(y[i], y_new[i]);
-                err += (err_vec[i] / sc).powi(2);
+                err += (e / sc).powi(2);
             }
             let err = (err / N.max(1) as f64).sqrt();
 
@@ -519,19 +540,26 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
                 self.last_rejected = false;
                 self.stats.accepted_steps += 1;
 
-                let ydiff = y_new - y;
-                let bspl = k1 * hs - ydiff;
-                let seg = DenseSegment {
-                    t0: t,
-                    h: t_new - t,
-                    r: [
-                        y,
-                        ydiff,
-                        bspl,
-                        ydiff - k7 * hs - bspl,
-                        (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * hs,
-                    ],
-                };
+                // The dense output, written in place (no copy of the segment per step).
+                let seg = &mut self.last;
+                seg.t0 = t;
+                seg.h = t_new - t;
+                let [r0, r1, r2, r3, r4] = &mut seg.r;
+                for i in 0..N {
+                    let ydiff = y_new[i] - y[i];
+                    let bspl = k1[i] * hs - ydiff;
+                    r0[i] = y[i];
+                    r1[i] = ydiff;
+                    r2[i] = bspl;
+                    r3[i] = ydiff - k7[i] * hs - bspl;
+                    r4[i] = (k1[i] * D1
+                        + k3[i] * D3
+                        + k4[i] * D4
+                        + k5[i] * D5
+                        + k6[i] * D6
+                        + k7[i] * D7)
+                        * hs;
+                }
                 let mut y_acc = y_new;
                 let mut k_next = k7;
                 if self.sys.project(t_new, &mut y_acc) {
@@ -542,7 +570,6 @@ impl<'a, S: OdeSystem<N>, const N: usize> Stepper<'a, S, N> {
                 self.y = y_acc;
                 self.k1 = k_next;
                 self.h = h_new.min(self.opts.h_max);
-                self.last = seg;
                 self.has_last = true;
                 return Ok(());
             }

@@ -23,14 +23,11 @@ use faer::Mat;
 use faer::linalg::solvers::Solve;
 use nalgebra::{Matrix3, Quaternion, Vector3};
 
-use crate::Error;
+use crate::boundary::{Problem, guess_curve};
+use crate::error::Error;
 use crate::options::Options;
 use crate::path::{ChebyshevPath, DEGREES, STORED, chebyshev_tau};
-use crate::shooting::{Problem, guess_curve};
 use crate::so3::{exp_q, hat, right_jacobian};
-
-/// Smallest number of nodes accepted for `Options::max_nodes`.
-pub(crate) const MIN_NODES: usize = 9;
 
 /// Unknowns per node: `q` (4, nalgebra order `i, j, k, w`), `Ω`, `W`, `V` (3 each).
 const M: usize = 13;

@@ -13,10 +13,12 @@ use core::f64::consts::PI;
 use nalgebra::{Rotation3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::error::Error;
 use crate::hermite::Hermite;
+use crate::options::Options;
 use crate::quadrature::gauss_legendre_5;
+use crate::state::{BoundaryState, translation, validate_interval, validate_state};
 use crate::trajectory::{Cost, Sample, normalise};
-use crate::{BoundaryState, Error, Options, validate_interval, validate_state};
 
 /// Accepted `|R[1][0]|` for the YX form, and the relative tolerance on the unreachable rate
 /// component: the same 1e-9 as `Options::orthonormality_tol` (drift of ~10⁶ compositions).
@@ -95,7 +97,7 @@ pub fn euler_baseline(
         Vector2::new(th_b, ph_b),
         Vector2::new(dth_b, dph_b) * d,
     );
-    let translation = crate::translation(start, end, d);
+    let translation = translation(start, end, d);
     let mut e = EulerBaseline {
         t_a,
         t_b,

@@ -26,12 +26,14 @@
 //! - **shooting** ([`SolverUsed::Shooting`], module `shooting`): (14a) integrated once,
 //!   `ω̈ + ω × ω̇ = c`, unknowns `(ω̇(t_a), c)`, integrated by `rk45` on SO(3) with a
 //!   Runge–Kutta–Munthe-Kaas (Lie-group) step or a renormalised quaternion; terminal
-//!   residual `(Log(R_bᵀ R(t_b)), ω(t_b) − ω_b)`. Levenberg–Marquardt (MINPACK, crate
-//!   `levenberg-marquardt`) with the Jacobian from the variational equations converges on
-//!   coarse integrations (1e-6), then chord-Newton steps with that Jacobian polish the
-//!   solution on integrations at the requested `rtol` until `boundary_tol` is met. Initial
-//!   guess: the closed form (a cubic in exponential coordinates when the rates are not
-//!   zero). No heap allocation;
+//!   residual `(Log(R_bᵀ R(t_b)), ω(t_b) − ω_b)`. Initial guess: the closed form (a cubic
+//!   in exponential coordinates when the rates are not zero), near which the problem is
+//!   close to linear: Newton steps with the Jacobian from the variational equations (the
+//!   first integrated coarsely, at 1e-4, the next at 1e-6) reach the polishing in one or
+//!   two steps, where chord-Newton steps with that Jacobian on integrations at the
+//!   requested `rtol` meet `boundary_tol`. Should Newton fail, Levenberg–Marquardt
+//!   (MINPACK, crate `levenberg-marquardt`) from the same guess on coarse (1e-6)
+//!   integrations, then the same polishing. No heap allocation;
 //! - **collocation** ([`SolverUsed::Collocation`], module `collocation`): an independent
 //!   spectral collocation of (14a) itself on Chebyshev nodes, Newton's method with `faer`
 //!   LU; the fallback when shooting fails, and its cross-check in the tests.
@@ -45,9 +47,9 @@
 //! while the residual is large, then the chord polishing; if that fails it falls back to
 //! the cold start (and, under [`Solver::Auto`], to collocation), and
 //! [`Stats::warm_start`] says which ([`WarmStart`]). A replan of the benches' moving case
-//! from its own state at 0.03 s takes 1 variational and 2 final integrations (50 steps)
-//! instead of 3 and 6 (86 steps), 36 against 53 µs (tests/warm_start.rs, bench
-//! `shooting_replan`).
+//! from its own state at 0.03 s takes 1 variational and 2 final integrations
+//! (tests/warm_start.rs, bench `shooting_replan`; the times are in the repository's
+//! `docs/PERFORMANCE.md`).
 //!
 //! Both numerical solutions are stored the same way: values of the orientation (unit
 //! quaternion), `ω`, `ω̇` and the running cost at at most [`MAX_NODES`] Chebyshev–Lobatto
@@ -95,6 +97,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+mod boundary;
 mod collocation;
 mod error;
 mod euler;
@@ -104,126 +107,23 @@ mod path;
 mod quadrature;
 mod shooting;
 mod so3;
+mod state;
 mod storage;
 mod trajectory;
 
-use nalgebra::{Rotation3, UnitQuaternion, Vector3, Vector6};
-use serde::{Deserialize, Serialize};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 pub use error::Error;
 pub use euler::{EulerBaseline, euler_baseline};
 pub use options::{Options, ShootingGuess, ShootingIntegrator, Solver};
 pub use path::MAX_NODES;
+pub use state::BoundaryState;
 
 pub use trajectory::{Cost, Sample, SolverUsed, Stats, Trajectory, WarmStart};
 
-use hermite::Hermite;
+use boundary::Problem;
 use path::{GeodesicPath, RotationPath};
-use shooting::Problem;
-
-/// The paddle's state at one end of the trajectory.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct BoundaryState {
-    /// Position `p` (m, world frame).
-    pub position: Vector3<f64>,
-    /// Linear velocity `ṗ` (m/s, world frame).
-    pub velocity: Vector3<f64>,
-    /// Orientation `R` (body to world); must be orthonormal to `Options::orthonormality_tol`.
-    pub orientation: Rotation3<f64>,
-    /// Angular velocity `ω` (rad/s, body frame: `Ṙ = R S(ω)`, eq. (1d)).
-    pub angular_velocity: Vector3<f64>,
-}
-
-impl BoundaryState {
-    /// A state at rest (zero linear and angular velocity).
-    pub fn at_rest(position: Vector3<f64>, orientation: Rotation3<f64>) -> Self {
-        Self {
-            position,
-            velocity: Vector3::zeros(),
-            orientation,
-            angular_velocity: Vector3::zeros(),
-        }
-    }
-}
-
-pub(crate) struct Validated {
-    pub rotation: Rotation3<f64>,
-    pub quaternion: UnitQuaternion<f64>,
-}
-
-pub(crate) fn validate_interval(t_a: f64, t_b: f64) -> Result<(), Error> {
-    if !(t_a.is_finite() && t_b.is_finite() && t_b > t_a) {
-        return Err(Error::EmptyInterval { t_a, t_b });
-    }
-    Ok(())
-}
-
-pub(crate) fn validate_state(
-    s: &BoundaryState,
-    is_start: bool,
-    tol: f64,
-) -> Result<Validated, Error> {
-    let names: [&'static str; 5] = if is_start {
-        [
-            "start",
-            "start.position",
-            "start.velocity",
-            "start.orientation",
-            "start.angular_velocity",
-        ]
-    } else {
-        [
-            "end",
-            "end.position",
-            "end.velocity",
-            "end.orientation",
-            "end.angular_velocity",
-        ]
-    };
-    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    if !finite(s.position.as_slice()) {
-        return Err(Error::NonFinite { what: names[1] });
-    }
-    if !finite(s.velocity.as_slice()) {
-        return Err(Error::NonFinite { what: names[2] });
-    }
-    let m = s.orientation.matrix();
-    if !finite(m.as_slice()) {
-        return Err(Error::NonFinite { what: names[3] });
-    }
-    if !finite(s.angular_velocity.as_slice()) {
-        return Err(Error::NonFinite { what: names[4] });
-    }
-    let deviation = (m.transpose() * m - nalgebra::Matrix3::identity()).amax();
-    let det = m.determinant();
-    if !(deviation <= tol && det > 0.0) {
-        return Err(Error::NotOrthonormal {
-            which: names[0],
-            deviation,
-            tolerance: tol,
-            det,
-        });
-    }
-    // The nearest unit quaternion; the matrix is re-derived from it so that both agree.
-    let quaternion = UnitQuaternion::new_normalize(
-        UnitQuaternion::from_rotation_matrix(&s.orientation).into_inner(),
-    );
-    Ok(Validated {
-        rotation: quaternion.to_rotation_matrix(),
-        quaternion,
-    })
-}
-
-/// The optimal translation, eq. (14b) with (16): the cubic Hermite polynomial, in
-/// normalised time.
-pub(crate) fn translation(start: &BoundaryState, end: &BoundaryState, d: f64) -> Hermite<3> {
-    Hermite::new(
-        start.position,
-        start.velocity * d,
-        end.position,
-        end.velocity * d,
-    )
-}
+use state::{translation, validate_interval, validate_state};
 
 /// The closed form, if the normalised boundary rates lie along the geodesic's axis to within
 /// `tol` (rad/s, after dividing by `T`); else the off-axis part (rad/s).
@@ -299,7 +199,17 @@ fn shoot(
     )
 }
 
-/// [`shoot`] in the caller's scratch, or in one made here (only when shooting is needed).
+std::thread_local! {
+    /// The scratch of [`plan`] (which has none from its caller): one per thread, made when
+    /// the thread first shoots. Making a [`Scratch`] per solve writes its 150 kB, ≈ 3 µs and
+    /// about a tenth of a cold plan's instructions; a scratch holds nothing between solves,
+    /// so sharing one changes no result. Const-initialised and without a destructor, so
+    /// its use allocates nothing.
+    static SCRATCH: core::cell::RefCell<Scratch> = const { core::cell::RefCell::new(Scratch::new()) };
+}
+
+/// [`shoot`] in the caller's scratch, or in this thread's (only when shooting is needed;
+/// in a fresh one should that be in use, which only a re-entrant call could cause).
 fn shoot_in(
     p: &Problem,
     d: f64,
@@ -308,7 +218,10 @@ fn shoot_in(
 ) -> (Result<Rotational, Error>, WarmStart) {
     match scratch {
         Some(s) => shoot(p, d, opts, s),
-        None => shoot(p, d, opts, &mut Scratch::new()),
+        None => SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut s) => shoot(p, d, opts, &mut s),
+            Err(_) => shoot(p, d, opts, &mut Scratch::new()),
+        }),
     }
 }
 
@@ -343,9 +256,9 @@ fn collocate(p: &Problem, opts: &Options) -> Result<Rotational, Error> {
 }
 
 /// Scratch storage of the shooting solver: the dense output of its final integrations
-/// (150 kB, `Box` it). [`plan`] makes one for each solve that shoots, whose initialisation
-/// (≈ 3.4 µs) a caller planning repeatedly — a replanner — saves by keeping one and calling
-/// [`plan_in`]. It holds nothing between calls: any scratch gives the same trajectory.
+/// (150 kB, `Box` it). [`plan`] uses one per thread; [`plan_in`] the caller's (a
+/// replanner keeps its own). It holds nothing between calls: any scratch gives the same
+/// trajectory.
 #[derive(Clone)]
 pub struct Scratch {
     steps: shooting::Steps,
@@ -353,7 +266,7 @@ pub struct Scratch {
 
 impl Scratch {
     /// A scratch buffer.
-    pub fn new() -> Self {
+    pub const fn new() -> Self {
         Self {
             steps: shooting::Steps::new(),
         }
@@ -389,7 +302,7 @@ pub fn plan(
     plan_with(start, end, t_a, t_b, opts, None)
 }
 
-/// [`plan`] with the caller's [`Scratch`] (no 150 kB buffer initialised per solve).
+/// [`plan`] with the caller's [`Scratch`] instead of this thread's.
 ///
 /// # Errors
 /// As [`plan`].

@@ -3,8 +3,8 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::Error;
-use crate::path::MAX_NODES;
+use crate::error::Error;
+use crate::path::{MAX_NODES, MIN_NODES};
 
 /// Which solver [`plan`](crate::plan) uses for the rotational boundary value problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -175,7 +175,7 @@ impl Options {
                 });
             }
         }
-        if !(crate::collocation::MIN_NODES..=MAX_NODES).contains(&self.max_nodes) {
+        if !(MIN_NODES..=MAX_NODES).contains(&self.max_nodes) {
             return Err(Error::InvalidOption {
                 name: "max_nodes",
                 value: self.max_nodes as f64,

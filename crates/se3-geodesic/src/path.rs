@@ -5,13 +5,16 @@
 use nalgebra::{Quaternion, UnitQuaternion, Vector1, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::Error;
+use crate::error::Error;
 use crate::hermite::Hermite;
 use crate::so3::exp_q;
 use crate::storage::FixedVec;
 
 /// Largest number of Chebyshev nodes of a stored path (polynomial degree 64).
 pub const MAX_NODES: usize = 65;
+
+/// Smallest number of nodes accepted for `Options::max_nodes`.
+pub(crate) const MIN_NODES: usize = 9;
 /// Polynomial degrees tried, in order, by the collocation.
 pub(crate) const DEGREES: [usize; 5] = [16, 24, 32, 48, 64];
 /// Polynomial degrees tried, in order, by the resampling of the shooting solution: from 8,

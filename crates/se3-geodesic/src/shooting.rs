@@ -42,7 +42,8 @@ use nalgebra::storage::Owned;
 use nalgebra::{Matrix6, SVector, U6, UnitQuaternion, Vector3, Vector6};
 use rk45::{DenseSegment, OdeSystem, Stepper};
 
-use crate::Error;
+use crate::boundary::{Problem, initial_guess};
+use crate::error::Error;
 use crate::options::{Options, ShootingIntegrator};
 use crate::path::{ChebyshevPath, RESAMPLE_DEGREES, STORED, chebyshev_tau};
 use crate::so3::{
@@ -59,19 +60,6 @@ const VAR: usize = STATE + 54;
 /// example; beyond this [`Error::CapacityExceeded`] (and, under `Solver::Auto`, the
 /// collocation fallback).
 pub(crate) const MAX_STEPS: usize = 256;
-
-/// The normalised rotational problem.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Problem {
-    /// Start orientation.
-    pub q_a: UnitQuaternion<f64>,
-    /// End orientation.
-    pub q_b: UnitQuaternion<f64>,
-    /// `T ω_a` (rad).
-    pub om_a: Vector3<f64>,
-    /// `T ω_b` (rad).
-    pub om_b: Vector3<f64>,
-}
 
 /// Work counters of a shooting solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -358,33 +346,6 @@ impl LeastSquaresProblem<f64, U6, U6> for Lm<'_> {
     }
 }
 
-/// The initial guess `x = (W(0), C)` from the cubic Hermite curve in exponential
-/// coordinates about `R_a`: `R(τ) = R_a Exp(θ(τ))`, `θ(0) = 0`, `θ(1) = ξ = Log(R_aᵀ R_b)`,
-/// `θ'(0) = Ω_a`, `θ'(1) = J_r(ξ)⁻¹ Ω_b`. From `Ω = J_r(θ) θ'` at `θ = 0`:
-/// `W(0) = θ''(0)`, `Ω''(0) = θ'''(0) − ½ θ'(0) × θ''(0)`, and `C = Ω'' + Ω × W`.
-/// With zero boundary rates this is the closed-form geodesic, `x = (6ξ, −12ξ)`.
-pub(crate) fn initial_guess(p: &Problem) -> Vector6<f64> {
-    let xi = log_q(&(p.q_a.inverse() * p.q_b));
-    let m0 = p.om_a;
-    let m1 = right_jacobian_inv_mul(&xi, &p.om_b);
-    let d2 = xi * 6.0 - m0 * 4.0 - m1 * 2.0;
-    let d3 = xi * -12.0 + m0 * 6.0 + m1 * 6.0;
-    let c = d3 + m0.cross(&d2) * 0.5;
-    Vector6::new(d2.x, d2.y, d2.z, c.x, c.y, c.z)
-}
-
-/// The chart guess curve itself (used by the collocation's starting iterate):
-/// `θ(τ)` and `θ'(τ)`.
-pub(crate) fn guess_curve(p: &Problem) -> crate::hermite::Hermite<3> {
-    let xi = log_q(&(p.q_a.inverse() * p.q_b));
-    crate::hermite::Hermite::new(
-        Vector3::zeros(),
-        p.om_a,
-        xi,
-        right_jacobian_inv_mul(&xi, &p.om_b),
-    )
-}
-
 /// Result of a converged shooting solve.
 pub(crate) struct Solved {
     pub path: ChebyshevPath,
@@ -404,7 +365,7 @@ pub(crate) struct Steps {
 }
 
 impl Steps {
-    pub(crate) fn new() -> Self {
+    pub(crate) const fn new() -> Self {
         Self {
             segs: [None; MAX_STEPS],
             len: 0,
@@ -538,8 +499,19 @@ fn not_converged(opts: &Options, stats: &ShootingStats, residual: f64) -> Error 
     }
 }
 
+/// The cold start's first variational integration (at the closed-form guess) uses at
+/// least this tolerance: the guess misses by ≈ 1e-3–1e-1 rad (normalised), so its Newton
+/// step needs the residual and the Jacobian only to a few digits; 1e-4 takes about half
+/// the steps of `JACOBIAN_TOL` (step ∝ tol^{1/5}).
+const COLD_FIRST_TOL: f64 = 1e-4;
+
 /// Solves the normalised problem by shooting. `T` (s) only scales the acceptance test of the
 /// angular-velocity residual, which `boundary_tol` states in rad/s.
+///
+/// First Newton's method from the closed-form guess ([`initial_guess`]), as the warm start
+/// does ([`solve_warm`]) but with the first variational integration at `COLD_FIRST_TOL`;
+/// near the closed form the problem is close to linear, so one or two Newton steps reach the
+/// polishing. If that fails (a guess outside Newton's basin), the globalised solve:
 ///
 /// Stage 1: Levenberg–Marquardt (MINPACK) on residuals integrated to `COARSE_TOL`, with
 /// variational Jacobians integrated to `JACOBIAN_TOL`. Stage 2: chord-Newton polishing
@@ -552,11 +524,30 @@ pub(crate) fn solve(
     opts: &Options,
     steps: &mut Steps,
 ) -> Result<Solved, Error> {
+    let x0 = initial_guess(p);
+    let spent = match newton_from(p, duration, opts, &x0, COLD_FIRST_TOL, steps) {
+        Ok(s) => return Ok(s),
+        Err((_, spent)) => spent,
+    };
+    let mut s = solve_lm(p, duration, opts, &x0, steps)?;
+    s.stats.residual_evaluations += spent.residual_evaluations;
+    s.stats.jacobian_evaluations += spent.jacobian_evaluations;
+    add_stats(&mut s.stats.steps, spent.steps);
+    Ok(s)
+}
+
+/// The globalised solve from `x0`: Levenberg–Marquardt, then the polishing ([`solve`]).
+fn solve_lm(
+    p: &Problem,
+    duration: f64,
+    opts: &Options,
+    x0: &Vector6<f64>,
+    steps: &mut Steps,
+) -> Result<Solved, Error> {
     let (rk, coarse, rk_jac) = tolerances(opts);
     let kind = opts.integrator;
-    let x0 = initial_guess(p);
     let mut lm = Lm::new(p, kind, coarse, rk_jac);
-    lm.set_params(&x0);
+    lm.set_params(x0);
     let patience = (opts.max_residual_evaluations / 7).max(1);
     let solver = LevenbergMarquardt::new()
         .with_ftol(1e-10)
@@ -615,16 +606,40 @@ pub(crate) fn solve_warm(
     x0: &Vector6<f64>,
     steps: &mut Steps,
 ) -> Result<Solved, (Error, ShootingStats)> {
+    newton_from(p, duration, opts, x0, JACOBIAN_TOL, steps)
+}
+
+/// [`solve_warm`]'s iteration with its first variational integration at tolerance
+/// `first_tol` (at least; the later ones at `JACOBIAN_TOL`).
+fn newton_from(
+    p: &Problem,
+    duration: f64,
+    opts: &Options,
+    x0: &Vector6<f64>,
+    first_tol: f64,
+    steps: &mut Steps,
+) -> Result<Solved, (Error, ShootingStats)> {
     let (rk, _, rk_jac) = tolerances(opts);
+    let rk_first = rk45::Options {
+        rtol: rk.rtol.max(first_tol),
+        atol: rk.atol.max(first_tol),
+        ..rk
+    };
     let mut stats = ShootingStats::default();
     let lm = Lm::new(p, opts.integrator, rk, rk_jac);
+    let lm_first = Lm::new(p, opts.integrator, rk, rk_first);
+    let work = |stats: &mut ShootingStats| {
+        stats.jacobian_evaluations = lm.njev.get() + lm_first.njev.get();
+        let mut s = lm.steps.get();
+        add_stats(&mut s, lm_first.steps.get());
+        stats.steps = s;
+    };
     let fail = |stats: &mut ShootingStats, res: f64| {
-        stats.jacobian_evaluations = lm.njev.get();
-        stats.steps = lm.steps.get();
+        work(stats);
         (not_converged(opts, stats, res), *stats)
     };
     let mut x = *x0;
-    let Some((mut jac, mut r)) = lm.jacobian_and_residual_at(&x) else {
+    let Some((mut jac, mut r)) = lm_first.jacobian_and_residual_at(&x) else {
         return Err(fail(&mut stats, f64::INFINITY));
     };
     let size = |r: &Vector6<f64>| r.fixed_rows::<3>(0).norm().max(r.fixed_rows::<3>(3).amax());
@@ -652,8 +667,7 @@ pub(crate) fn solve_warm(
             _ => return Err(fail(&mut stats, now)),
         }
     }
-    stats.jacobian_evaluations = lm.njev.get();
-    stats.steps = lm.steps.get();
+    work(&mut stats);
     polish(
         p,
         duration,

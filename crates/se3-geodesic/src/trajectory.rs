@@ -3,7 +3,7 @@
 use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::Error;
+use crate::error::Error;
 use crate::hermite::Hermite;
 use crate::options::ShootingGuess;
 use crate::path::RotationPath;
