@@ -525,7 +525,7 @@ pub(crate) fn solve(
     steps: &mut Steps,
 ) -> Result<Solved, Error> {
     let x0 = initial_guess(p);
-    let spent = match newton_from(p, duration, opts, &x0, COLD_FIRST_TOL, steps) {
+    let spent = match newton_from(p, duration, opts, &x0, true, steps) {
         Ok(s) => return Ok(s),
         Err((_, spent)) => spent,
     };
@@ -606,19 +606,31 @@ pub(crate) fn solve_warm(
     x0: &Vector6<f64>,
     steps: &mut Steps,
 ) -> Result<Solved, (Error, ShootingStats)> {
-    newton_from(p, duration, opts, x0, JACOBIAN_TOL, steps)
+    newton_from(p, duration, opts, x0, false, steps)
 }
 
-/// [`solve_warm`]'s iteration with its first variational integration at tolerance
-/// `first_tol` (at least; the later ones at `JACOBIAN_TOL`).
+/// The cold start's polishing gets a fresh Jacobian only where a chord step with the one it
+/// has would not meet the boundary tolerance at once: a chord step from a residual `r`
+/// leaves `≈ r (2 K ρ + JACOBIAN_TOL)`, with `ρ` the residual (normalised) where the
+/// Jacobian was integrated and `K` the problem's quadratic coefficient (measured
+/// `r₁ ≈ K r₀²`: 0.02 on the moving-paddle example, 2.4e-5 from 3.5e-2; 0.05 taken), so the
+/// refresh is for `r > COLD_CHORD_TARGET / (0.1 ρ + JACOBIAN_TOL)`, with the target half
+/// the default 1e-11 boundary tolerance. (The warm start keeps `WARM_CHORD_BELOW`: its
+/// Jacobian is from where it started.)
+const COLD_CHORD_TARGET: f64 = 5e-12;
+
+/// [`solve_warm`]'s iteration; for a `cold` start (from the closed-form guess) with its
+/// first variational integration at `COLD_FIRST_TOL` (at least; the later ones at
+/// `JACOBIAN_TOL`) and the polishing's Jacobian refreshed by `COLD_CHORD_TARGET`.
 fn newton_from(
     p: &Problem,
     duration: f64,
     opts: &Options,
     x0: &Vector6<f64>,
-    first_tol: f64,
+    cold: bool,
     steps: &mut Steps,
 ) -> Result<Solved, (Error, ShootingStats)> {
+    let first_tol = if cold { COLD_FIRST_TOL } else { JACOBIAN_TOL };
     let (rk, _, rk_jac) = tolerances(opts);
     let rk_first = rk45::Options {
         rtol: rk.rtol.max(first_tol),
@@ -644,8 +656,11 @@ fn newton_from(
     };
     let size = |r: &Vector6<f64>| r.fixed_rows::<3>(0).norm().max(r.fixed_rows::<3>(3).amax());
     let mut newton = 0;
+    // The residual where the current Jacobian was integrated.
+    let mut at_jacobian;
     loop {
         let now = size(&r);
+        at_jacobian = now;
         if now <= WARM_NEWTON_ABOVE {
             break;
         }
@@ -668,6 +683,11 @@ fn newton_from(
         }
     }
     work(&mut stats);
+    let refresh_above = if cold {
+        COLD_CHORD_TARGET / (0.1 * at_jacobian + JACOBIAN_TOL)
+    } else {
+        WARM_CHORD_BELOW
+    };
     polish(
         p,
         duration,
@@ -676,7 +696,7 @@ fn newton_from(
         Some(jac),
         &rk,
         &mut stats,
-        WARM_CHORD_BELOW,
+        refresh_above,
         steps,
     )
     .map_err(|e| (e, stats))
