@@ -421,15 +421,9 @@ fn cycles(graph: &BTreeMap<ModulePath, BTreeSet<ModulePath>>) -> Vec<Vec<String>
     out
 }
 
-/// Crates whose import cycles are being removed elsewhere: each entry names the crate and
-/// the cycles it still has, so that any new cycle (or one that is gone) fails the test.
-const KNOWN: &[(&str, &[&[&str]])] = &[(
-    "se3-geodesic",
-    &[
-        &["collocation", "options", "shooting"],
-        &["<root>", "euler"],
-    ],
-)];
+/// Crates allowed a known import cycle: none. Each entry would name the crate and the cycles
+/// it still has, so that any new cycle (or one that is gone) fails the test.
+const KNOWN: &[(&str, &[&[&str]])] = &[];
 
 #[test]
 fn no_source_files_import_each_other() {
