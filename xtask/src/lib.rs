@@ -12,6 +12,7 @@
 #![forbid(unsafe_code)]
 
 pub mod figures;
+pub mod pytest;
 
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -42,6 +43,13 @@ pub const ROW_C_LANDING_TOL: f64 = 1e-6;
 /// default tolerance, which moves the velocities by up to 2.7e-4 (ball-dynamics' Sec. 6.1
 /// test); the bound is 5e-4.
 pub const SEC_6_1_TOL: f64 = 5e-4;
+
+/// The repository's root (the xtask crate's parent).
+pub fn repo_root() -> Result<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    root.canonicalize()
+        .with_context(|| format!("finding the repository root {}", root.display()))
+}
 
 /// `<repo>/../shared`, or `BATTING_SHARED_DIR` if set.
 pub fn shared_dir() -> Result<PathBuf> {

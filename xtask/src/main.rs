@@ -4,6 +4,8 @@
 //! - `reproduce-tables [--json FILE] [--repetitions N]`: the seed paper's Sec. 6.1 example,
 //!   its Tables 3-5 and the moving-paddle reference, ours beside the printed values, as
 //!   Markdown on stdout; with `--json`, also the numbers as JSON in FILE.
+//! - `test`: the Rust suite, then the Python package's (virtual environment under
+//!   `target/py-venv`, `maturin develop --release`, pytest).
 #![forbid(unsafe_code)]
 
 use std::path::PathBuf;
@@ -13,6 +15,7 @@ use anyhow::{Context, Result, bail};
 
 const USAGE: &str = "usage: cargo xtask reproduce-tables [--json FILE] [--repetitions N]
        cargo xtask figures --out DIR
+       cargo xtask test [--python-only] [-- PYTEST-ARGS...]
   --json FILE        also write the numbers as JSON to FILE
   --repetitions N    plans per row for the backward stage's median time t_c (default 200)
 The reference files are read from <repo>/../shared/reference (override: BATTING_SHARED_DIR).";
@@ -32,6 +35,7 @@ fn run() -> Result<()> {
     match args.next().as_deref() {
         Some("reproduce-tables") => {}
         Some("figures") => return xtask::figures::main(args),
+        Some("test") => return xtask::pytest::main(args),
         Some("-h" | "--help") => {
             println!("{USAGE}");
             return Ok(());
