@@ -91,7 +91,7 @@ def test_the_gil_is_released_during_a_batch(serves):
     runner_done = threading.Event()
 
     def runner():
-        batting.batch(serves[:300], impact={"plane_x": -0.2}, frame="deepmind", threads=1)
+        batting.batch(serves * 2, impact={"plane_x": -0.2}, frame="deepmind", threads=1)
         runner_done.set()
 
     r = threading.Thread(target=runner)
@@ -99,7 +99,7 @@ def test_the_gil_is_released_during_a_batch(serves):
     # While the batch is running, the counter must keep advancing.
     while not runner_done.is_set() and len(marks) < 3:
         n = len(progress)
-        runner_done.wait(0.05)
+        runner_done.wait(0.002)
         if not runner_done.is_set():
             marks.append(len(progress) - n)
     r.join()

@@ -60,7 +60,9 @@ def test_one_kilohertz_is_continuous_across_the_impact(planned):
     da = np.abs(np.diff(a, axis=0)).max() + np.abs(a).max()
     step = np.abs(np.diff(x, axis=0) - 0.5 * (v[1:] + v[:-1]) * dt).max()
     assert step <= dt * dt * da / 2 + 1e-12, step
-    assert np.abs(np.diff(v, axis=0)).max() <= np.abs(a).max() * dt * (1 + 1e-9) + 1e-12
+    # |Δv| ≤ dt sup|a|, the supremum over the interval taken from a 20 kHz sampling.
+    sup_a = np.abs(p.trajectory.sample(20000.0)["acceleration"]).max()
+    assert np.abs(np.diff(v, axis=0)).max() <= sup_a * dt * (1 + 1e-9) + 1e-12
     # Orientation: consecutive samples turn by at most max|ω| dt.
     R = s["orientation"]
     rel = np.einsum("kji,kjl->kil", R[:-1], R[1:])
@@ -115,7 +117,8 @@ def test_plan_fields_equal_the_dict(planned):
 
 def test_sample_bad_rates_and_times(planned):
     _, p = planned
-    for bad in [0, -5, float("nan"), float("inf"), 2e6, "fast", True, None]:
+    # (None is the default rate.)
+    for bad in [0, -5, float("nan"), float("inf"), 2e6, "fast", True, [1000.0]]:
         with pytest.raises(batting.BadInput):
             p.trajectory.sample(bad)
     for bad in [-1.0, float("nan"), "x", None]:
