@@ -113,7 +113,12 @@ pub fn main(args: impl Iterator<Item = String>) -> Result<()> {
         std::fs::write(&stamp, &pins).with_context(|| format!("writing {}", stamp.display()))?;
     }
     let path = {
-        let mut paths = vec![bin(&venv, "python").parent().map(Path::to_path_buf).unwrap_or_default()];
+        let mut paths = vec![
+            bin(&venv, "python")
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_default(),
+        ];
         if let Some(p) = std::env::var_os("PATH") {
             paths.extend(std::env::split_paths(&p));
         }

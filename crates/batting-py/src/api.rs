@@ -279,7 +279,11 @@ pub struct Pose {
 pub fn eval(p: &Plan, t: f64) -> Result<Pose, Error> {
     let s = p.motion.eval(t)?;
     let q = UnitQuaternion::from_rotation_matrix(&s.orientation);
-    let q = if q.w < 0.0 { -q.into_inner() } else { q.into_inner() };
+    let q = if q.w < 0.0 {
+        -q.into_inner()
+    } else {
+        q.into_inner()
+    };
     Ok(Pose {
         t,
         position: v3(&s.position),
@@ -485,9 +489,8 @@ pub fn ball_parameters(
 ) -> Result<ball_dynamics::Parameters, Error> {
     let mut p = batting_planner::PlannerParameters::serra2016();
     if let Some(v) = overrides {
-        let o: ParameterOverrides = serde_path_to_error::deserialize(v).map_err(|e| {
-            Error::Parse(format!("at parameters.{}: {}", e.path(), e.inner()))
-        })?;
+        let o: ParameterOverrides = serde_path_to_error::deserialize(v)
+            .map_err(|e| Error::Parse(format!("at parameters.{}: {}", e.path(), e.inner())))?;
         p = o.apply(p)?;
     }
     p.validate()?;
@@ -643,7 +646,13 @@ pub fn sigmas(
 }
 
 /// Runs the whole study with `runner` (which must return the jobs' outcomes in order).
-pub fn study<R>(req: &PlanRequest, trials: usize, seed: u64, s: Sigmas, runner: R) -> Result<StudyReport, Error>
+pub fn study<R>(
+    req: &PlanRequest,
+    trials: usize,
+    seed: u64,
+    s: Sigmas,
+    runner: R,
+) -> Result<StudyReport, Error>
 where
     R: FnOnce(usize, &(dyn Fn(usize) -> TrialOutcome + Sync)) -> Vec<TrialOutcome>,
 {
@@ -959,7 +968,11 @@ pub fn classify(e: &Error) -> ErrorClass {
             penetration,
         } => no_plan(
             "early_contact",
-            vec![("time", *time), ("lead", *lead), ("penetration", *penetration)],
+            vec![
+                ("time", *time),
+                ("lead", *lead),
+                ("penetration", *penetration),
+            ],
         ),
         Error::Reset(_) => no_plan("spin_not_reachable", vec![]),
         Error::Aero(aero_solve::Error::NotConverged {

@@ -60,7 +60,12 @@ fn bad(path: &str, reason: impl Into<String>) -> Bad {
     }
 }
 
-fn convert(obj: &Bound<'_, PyAny>, path: &str, budget: &mut usize, depth: usize) -> Result<Value, Bad> {
+fn convert(
+    obj: &Bound<'_, PyAny>,
+    path: &str,
+    budget: &mut usize,
+    depth: usize,
+) -> Result<Value, Bad> {
     if depth > 64 {
         return Err(bad(path, "nested more than 64 levels deep"));
     }
@@ -208,7 +213,10 @@ pub fn to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
         }
         Value::String(s) => PyString::new(py, s).into_any(),
         Value::Array(a) => {
-            let items = a.iter().map(|x| to_py(py, x)).collect::<PyResult<Vec<_>>>()?;
+            let items = a
+                .iter()
+                .map(|x| to_py(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
             PyList::new(py, items)?.into_any()
         }
         Value::Object(m) => {
@@ -307,8 +315,7 @@ pub fn scalar(obj: &Bound<'_, PyAny>, name: &str) -> Result<f64, Bad> {
 
 /// A non-negative integer argument (not a bool, not a float).
 pub fn count(obj: &Bound<'_, PyAny>, name: &str) -> Result<u64, Bad> {
-    if (obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>())
-        && !is_numpy_integer(obj)
+    if (obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>()) && !is_numpy_integer(obj)
     {
         return Err(bad(
             name,

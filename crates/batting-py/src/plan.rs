@@ -46,9 +46,8 @@ impl PyScenario {
                 ),
             ));
         }
-        let v = convert::to_value(obj).map_err(|b| {
-            errors::bad_input(py, format!("scenario: at {}", b.message()))
-        })?;
+        let v = convert::to_value(obj)
+            .map_err(|b| errors::bad_input(py, format!("scenario: at {}", b.message())))?;
         Self::from_value(py, v)
     }
 
@@ -68,7 +67,10 @@ fn parse_error(py: Python<'_>, path: &str, e: &str) -> PyErr {
 
 fn text_arg(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
     let s = obj.cast::<PyString>().map_err(|_| {
-        errors::bad_input(py, format!("{what}: expected a str, got {}", convert::repr(obj)))
+        errors::bad_input(
+            py,
+            format!("{what}: expected a str, got {}", convert::repr(obj)),
+        )
     })?;
     let s = s
         .to_cow()
@@ -132,7 +134,10 @@ impl PyScenario {
             .map_err(|_| {
                 errors::bad_input(
                     py,
-                    format!("path: expected a str or os.PathLike, got {}", convert::repr(path)),
+                    format!(
+                        "path: expected a str or os.PathLike, got {}",
+                        convert::repr(path)
+                    ),
                 )
             })?
             .into();
@@ -166,12 +171,16 @@ impl PyScenario {
 
     /// The scenario as a dict (the scenario file's fields; absent optional fields left out).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = api::scenario_to_value(&self.scenario).map_err(|e| errors::internal(py, e.to_string()))?;
+        let v = api::scenario_to_value(&self.scenario)
+            .map_err(|e| errors::internal(py, e.to_string()))?;
         convert::to_py(py, &v)
     }
 
     fn __repr__(&self) -> String {
-        format!("batting.Scenario({})", api::scenario_summary(&self.scenario))
+        format!(
+            "batting.Scenario({})",
+            api::scenario_summary(&self.scenario)
+        )
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
@@ -215,7 +224,10 @@ impl ScenarioArg<'_> {
 pub(crate) fn scenario_arg<'py>(obj: &Bound<'py, PyAny>) -> PyResult<ScenarioArg<'py>> {
     match obj.cast::<PyScenario>() {
         Ok(s) => Ok(ScenarioArg::Borrowed(s.clone())),
-        Err(_) => Ok(ScenarioArg::Owned(Box::new(PyScenario::from_py(obj.py(), obj)?))),
+        Err(_) => Ok(ScenarioArg::Owned(Box::new(PyScenario::from_py(
+            obj.py(),
+            obj,
+        )?))),
     }
 }
 
@@ -345,9 +357,15 @@ impl PyPlan {
     fn timing_us<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let t = self.s().timing_us;
         let d = PyDict::new(py);
-        for (k, v) in ["forward", "backward", "reset_inverse", "trajectory", "total"]
-            .iter()
-            .zip(t)
+        for (k, v) in [
+            "forward",
+            "backward",
+            "reset_inverse",
+            "trajectory",
+            "total",
+        ]
+        .iter()
+        .zip(t)
         {
             d.set_item(*k, v)?;
         }
@@ -392,7 +410,12 @@ impl PyPlan {
             None => true,
             Some(t) => t
                 .cast::<pyo3::types::PyBool>()
-                .map_err(|_| errors::bad_input(py, format!("timing: expected a bool, got {}", convert::repr(t))))?
+                .map_err(|_| {
+                    errors::bad_input(
+                        py,
+                        format!("timing: expected a bool, got {}", convert::repr(t)),
+                    )
+                })?
                 .is_true(),
         };
         let s = self.s();
@@ -445,7 +468,13 @@ impl PyPlan {
         let state = serde_json::to_value(api::plan_state(&self.plan))
             .map_err(|e| errors::internal(py, e.to_string()))?;
         let f = py.import("batting")?.getattr("_restore_plan")?;
-        PyTuple::new(py, [f, PyTuple::new(py, [convert::to_py(py, &state)?])?.into_any()])
+        PyTuple::new(
+            py,
+            [
+                f,
+                PyTuple::new(py, [convert::to_py(py, &state)?])?.into_any(),
+            ],
+        )
     }
 }
 
@@ -453,8 +482,8 @@ impl PyPlan {
 #[pyfunction]
 pub fn _plan_from_state(py: Python<'_>, state: &Bound<'_, PyAny>) -> PyResult<PyPlan> {
     let v = convert::to_value(state).map_err(|b| errors::from_bad(py, &b))?;
-    let s: api::PlanState = serde_json::from_value(v)
-        .map_err(|e| errors::bad_input(py, format!("plan state: {e}")))?;
+    let s: api::PlanState =
+        serde_json::from_value(v).map_err(|e| errors::bad_input(py, format!("plan state: {e}")))?;
     Ok(PyPlan::new(api::plan_from_state(&s)))
 }
 
@@ -525,10 +554,17 @@ impl PyTrajectory {
     /// ``velocity``, ``acceleration``, ``angular_velocity``, ``angular_acceleration``
     /// (n, 3), ``orientation`` (n, 3, 3), ``quaternion`` (n, 4); units as in ``at``.
     #[pyo3(signature = (rate_hz = None))]
-    fn sample<'py>(&self, py: Python<'py>, rate_hz: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        rate_hz: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let rate = rate_arg(py, rate_hz)?;
         if !(rate > 0.0 && rate <= 1e6) {
-            return Err(errors::bad_input(py, format!("rate_hz: {rate} Hz must lie in (0, 1e6]")));
+            return Err(errors::bad_input(
+                py,
+                format!("rate_hz: {rate} Hz must lie in (0, 1e6]"),
+            ));
         }
         let s = api::summary(&self.plan);
         let dt = 1.0 / rate;
@@ -601,7 +637,13 @@ impl PyTrajectory {
         let state = serde_json::to_value(api::plan_state(&self.plan))
             .map_err(|e| errors::internal(py, e.to_string()))?;
         let f = py.import("batting")?.getattr("_restore_trajectory")?;
-        PyTuple::new(py, [f, PyTuple::new(py, [convert::to_py(py, &state)?])?.into_any()])
+        PyTuple::new(
+            py,
+            [
+                f,
+                PyTuple::new(py, [convert::to_py(py, &state)?])?.into_any(),
+            ],
+        )
     }
 }
 
@@ -618,7 +660,9 @@ impl PyTrajectory {
 pub fn plan(py: Python<'_>, scenario: &Bound<'_, PyAny>) -> PyResult<PyPlan> {
     let s = scenario_arg(scenario)?;
     let req = &s.get().request;
-    let p = py.detach(|| api::plan(req)).map_err(|e| errors::from_error(py, &e))?;
+    let p = py
+        .detach(|| api::plan(req))
+        .map_err(|e| errors::from_error(py, &e))?;
     Ok(PyPlan::new(p))
 }
 
@@ -639,7 +683,13 @@ pub fn simulate(
         Some(p) => Some(
             p.cast::<PyPlan>()
                 .map_err(|_| {
-                    errors::bad_input(py, format!("plan: expected a batting.Plan or None, got {}", convert::repr(p)))
+                    errors::bad_input(
+                        py,
+                        format!(
+                            "plan: expected a batting.Plan or None, got {}",
+                            convert::repr(p)
+                        ),
+                    )
                 })?
                 .get()
                 .plan
@@ -748,7 +798,10 @@ impl PySimulationReport {
         };
         format!(
             "batting.SimulationReport(outcome {}, Δt_i {} s, Δp_i {} m, Δt_d {} s, Δp_d {} m)",
-            self.out.get("outcome").and_then(|v| v.as_str()).unwrap_or("?"),
+            self.out
+                .get("outcome")
+                .and_then(|v| v.as_str())
+                .unwrap_or("?"),
             f("impact_time_error"),
             f("impact_position_error"),
             f("landing_time_error"),
@@ -758,7 +811,13 @@ impl PySimulationReport {
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let f = py.import("batting")?.getattr("_restore_report")?;
-        PyTuple::new(py, [f, PyTuple::new(py, [convert::to_py(py, &self.out)?])?.into_any()])
+        PyTuple::new(
+            py,
+            [
+                f,
+                PyTuple::new(py, [convert::to_py(py, &self.out)?])?.into_any(),
+            ],
+        )
     }
 }
 
@@ -766,6 +825,7 @@ impl PySimulationReport {
 #[pyfunction]
 pub fn _report_from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<PySimulationReport> {
     let v = convert::to_value(d).map_err(|b| errors::from_bad(py, &b))?;
-    let out = api::simulation_from_value(v).map_err(|e| errors::bad_input(py, format!("simulation report: {e}")))?;
+    let out = api::simulation_from_value(v)
+        .map_err(|e| errors::bad_input(py, format!("simulation report: {e}")))?;
     Ok(PySimulationReport { out })
 }

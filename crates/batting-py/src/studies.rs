@@ -37,7 +37,10 @@ fn threads_arg(py: Python<'_>, t: Option<&Bound<'_, PyAny>>) -> PyResult<Option<
         Some(o) => {
             let n = convert::count(o, "threads").map_err(bad(py))?;
             if !(1..=1024).contains(&n) {
-                return Err(errors::bad_input(py, format!("threads: {n} must lie in 1..=1024")));
+                return Err(errors::bad_input(
+                    py,
+                    format!("threads: {n} must lie in 1..=1024"),
+                ));
             }
             Ok(Some(n as usize))
         }
@@ -69,10 +72,7 @@ pub struct PyReplanner {
     state: Mutex<(api::Replanner, Option<Arc<api::Plan>>)>,
 }
 
-fn estimate_arg(
-    py: Python<'_>,
-    e: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Option<api::Estimate>> {
+fn estimate_arg(py: Python<'_>, e: Option<&Bound<'_, PyAny>>) -> PyResult<Option<api::Estimate>> {
     let Some(e) = e else { return Ok(None) };
     if e.is_none() {
         return Ok(None);
@@ -81,11 +81,17 @@ fn estimate_arg(
         let mut v = Vec::new();
         for k in ["t", "position", "velocity", "spin"] {
             v.push(d.get_item(k)?.ok_or_else(|| {
-                errors::bad_input(py, format!("ball_estimate: missing key {k:?} (give t, position, velocity, spin)"))
+                errors::bad_input(
+                    py,
+                    format!("ball_estimate: missing key {k:?} (give t, position, velocity, spin)"),
+                )
             })?);
         }
         if d.len() != 4 {
-            return Err(errors::bad_input(py, "ball_estimate: unknown keys (give exactly t, position, velocity, spin)"));
+            return Err(errors::bad_input(
+                py,
+                "ball_estimate: unknown keys (give exactly t, position, velocity, spin)",
+            ));
         }
         v
     } else if e.is_instance_of::<PyTuple>() || e.is_instance_of::<PyList>() {
@@ -93,14 +99,20 @@ fn estimate_arg(
         if v.len() != 4 {
             return Err(errors::bad_input(
                 py,
-                format!("ball_estimate: {} items; expected (t, position, velocity, spin)", v.len()),
+                format!(
+                    "ball_estimate: {} items; expected (t, position, velocity, spin)",
+                    v.len()
+                ),
             ));
         }
         v
     } else {
         return Err(errors::bad_input(
             py,
-            format!("ball_estimate: expected None, (t, position, velocity, spin) or a dict, got {}", convert::repr(e)),
+            format!(
+                "ball_estimate: expected None, (t, position, velocity, spin) or a dict, got {}",
+                convert::repr(e)
+            ),
         ));
     };
     Ok(Some((
@@ -134,8 +146,13 @@ impl PyReplanner {
     /// The last plan made (None before ``plan()``).
     #[getter]
     fn previous(&self, py: Python<'_>) -> PyResult<Option<PyPlan>> {
-        let g = self.state.lock().map_err(|_| errors::internal(py, "replanner lock poisoned"))?;
-        Ok(g.1.as_ref().map(|p| PyPlan { plan: Arc::clone(p) }))
+        let g = self
+            .state
+            .lock()
+            .map_err(|_| errors::internal(py, "replanner lock poisoned"))?;
+        Ok(g.1.as_ref().map(|p| PyPlan {
+            plan: Arc::clone(p),
+        }))
     }
 
     /// The first plan (cold, from the scenario at t = 0); becomes the previous plan.
@@ -169,18 +186,20 @@ impl PyReplanner {
         let est = estimate_arg(py, ball_estimate)?;
         let req = &self.scenario.get().request;
         let state = &self.state;
-        let r = py.detach(|| -> Result<Result<Arc<api::Plan>, api::Error>, &'static str> {
-            let mut g = state.lock().map_err(|_| "replanner lock poisoned")?;
-            let (replanner, previous) = &mut *g;
-            let Some(prev) = previous.clone() else {
-                return Err("call plan() before replan()");
-            };
-            let p = api::replan(replanner, &prev, t_now, req, est).map(Arc::new);
-            if let Ok(p) = &p {
-                *previous = Some(Arc::clone(p));
-            }
-            Ok(p)
-        });
+        let r = py.detach(
+            || -> Result<Result<Arc<api::Plan>, api::Error>, &'static str> {
+                let mut g = state.lock().map_err(|_| "replanner lock poisoned")?;
+                let (replanner, previous) = &mut *g;
+                let Some(prev) = previous.clone() else {
+                    return Err("call plan() before replan()");
+                };
+                let p = api::replan(replanner, &prev, t_now, req, est).map(Arc::new);
+                if let Ok(p) = &p {
+                    *previous = Some(Arc::clone(p));
+                }
+                Ok(p)
+            },
+        );
         let p = r
             .map_err(|m| {
                 if m.starts_with("call") {
@@ -198,9 +217,15 @@ impl PyReplanner {
             .state
             .lock()
             .ok()
-            .and_then(|g| g.1.as_ref().map(|p| format!("last impact at t = {:.4} s", p.impact.time)))
+            .and_then(|g| {
+                g.1.as_ref()
+                    .map(|p| format!("last impact at t = {:.4} s", p.impact.time))
+            })
             .unwrap_or_else(|| "no plan yet".into());
-        format!("batting.Replanner({}; {last})", self.scenario.get().__repr_inner(py))
+        format!(
+            "batting.Replanner({}; {last})",
+            self.scenario.get().__repr_inner(py)
+        )
     }
 }
 
@@ -248,14 +273,21 @@ pub fn fit_track<'py>(
     if times.is_empty() || pos.len() != times.len() {
         return Err(errors::bad_input(
             py,
-            format!("positions: {} rows for {} times (give one row per time, at least one)", pos.len(), times.len()),
+            format!(
+                "positions: {} rows for {} times (give one row per time, at least one)",
+                pos.len(),
+                times.len()
+            ),
         ));
     }
     let vel = match velocities {
         Some(v) if !v.is_none() => {
             let v = convert::rows3(v, "velocities", max).map_err(bad(py))?;
             if v.len() != times.len() {
-                return Err(errors::bad_input(py, format!("velocities: {} rows for {} times", v.len(), times.len())));
+                return Err(errors::bad_input(
+                    py,
+                    format!("velocities: {} rows for {} times", v.len(), times.len()),
+                ));
             }
             Some(v)
         }
@@ -268,9 +300,10 @@ pub fn fit_track<'py>(
     );
     let ti = opt_scalar(py, impact_time, "impact_time")?;
     let params_v = match parameters {
-        Some(p) if !p.is_none() => Some(convert::to_value(p).map_err(|b| {
-            errors::bad_input(py, format!("parameters: {}", b.message()))
-        })?),
+        Some(p) if !p.is_none() => Some(
+            convert::to_value(p)
+                .map_err(|b| errors::bad_input(py, format!("parameters: {}", b.message())))?,
+        ),
         _ => None,
     };
     let params = api::ball_parameters(params_v).map_err(|e| errors::from_error(py, &e))?;
@@ -314,12 +347,20 @@ pub fn fit_track<'py>(
 // ---------------------------------------------------------------- batch
 
 fn frame_arg(py: Python<'_>, f: &Bound<'_, PyAny>) -> PyResult<api::Frame> {
-    match f.cast::<PyString>().ok().and_then(|s| s.to_cow().ok().map(|c| c.into_owned())).as_deref() {
+    match f
+        .cast::<PyString>()
+        .ok()
+        .and_then(|s| s.to_cow().ok().map(|c| c.into_owned()))
+        .as_deref()
+    {
         Some("ours") => Ok(api::Frame::Ours),
         Some("deepmind") => Ok(api::Frame::DeepMind),
         _ => Err(errors::bad_input(
             py,
-            format!("frame: {} must be \"ours\" or \"deepmind\"", convert::repr(f)),
+            format!(
+                "frame: {} must be \"ours\" or \"deepmind\"",
+                convert::repr(f)
+            ),
         )),
     }
 }
@@ -327,14 +368,22 @@ fn frame_arg(py: Python<'_>, f: &Bound<'_, PyAny>) -> PyResult<api::Frame> {
 /// The balls as the batch file's JSON array: records as given (dicts), or an (n, 9) array
 /// of rows (position, velocity, spin) in `frame`.
 fn balls_json(py: Python<'_>, balls: &Bound<'_, PyAny>, frame: api::Frame) -> PyResult<String> {
-    let v = convert::to_value(balls).map_err(|b| errors::bad_input(py, format!("balls: {}", b.message())))?;
+    let v = convert::to_value(balls)
+        .map_err(|b| errors::bad_input(py, format!("balls: {}", b.message())))?;
     let Value::Array(items) = v else {
-        return Err(errors::bad_input(py, "balls: expected a list of records (dicts) or an (n, 9) array"));
+        return Err(errors::bad_input(
+            py,
+            "balls: expected a list of records (dicts) or an (n, 9) array",
+        ));
     };
     if items.len() > api::MAX_RECORDS {
         return Err(errors::bad_input(
             py,
-            format!("balls: {} records; at most {} are accepted", items.len(), api::MAX_RECORDS),
+            format!(
+                "balls: {} records; at most {} are accepted",
+                items.len(),
+                api::MAX_RECORDS
+            ),
         ));
     }
     let records: Result<Vec<Value>, String> = items
@@ -344,7 +393,10 @@ fn balls_json(py: Python<'_>, balls: &Bound<'_, PyAny>, frame: api::Frame) -> Py
             Value::Object(_) => Ok(item),
             Value::Array(xs) => {
                 if xs.len() != 9 {
-                    return Err(format!("balls[{i}]: {} values; a row is 9 (position, velocity, spin)", xs.len()));
+                    return Err(format!(
+                        "balls[{i}]: {} values; a row is 9 (position, velocity, spin)",
+                        xs.len()
+                    ));
                 }
                 Ok(match frame {
                     api::Frame::Ours => json!({
@@ -359,7 +411,9 @@ fn balls_json(py: Python<'_>, balls: &Bound<'_, PyAny>, frame: api::Frame) -> Py
                     }),
                 })
             }
-            other => Err(format!("balls[{i}]: {other} is neither a record nor a row of 9 numbers")),
+            other => Err(format!(
+                "balls[{i}]: {other} is neither a record nor a row of 9 numbers"
+            )),
         })
         .collect();
     let records = records.map_err(|m| errors::bad_input(py, m))?;
@@ -411,7 +465,11 @@ pub fn batch<'py>(
     let threads = threads_arg(py, threads)?;
     let conv = |o: &Bound<'py, PyAny>, name: &str| {
         convert::to_value(o).map_err(|b| {
-            let path = if b.path.is_empty() { name.to_owned() } else { format!("{name}.{}", b.path) };
+            let path = if b.path.is_empty() {
+                name.to_owned()
+            } else {
+                format!("{name}.{}", b.path)
+            };
             errors::bad_input(py, format!("{path}: {}", b.reason))
         })
     };
@@ -426,7 +484,12 @@ pub fn batch<'py>(
     let (sy, sz) = match spin {
         Some(s) if !s.is_none() => match conv(s, "spin")? {
             Value::Array(a) if a.len() == 2 => (a[0].clone(), a[1].clone()),
-            other => return Err(errors::bad_input(py, format!("spin: {other} must be two numbers (ω_y, ω_z) [rad/s]"))),
+            other => {
+                return Err(errors::bad_input(
+                    py,
+                    format!("spin: {other} must be two numbers (ω_y, ω_z) [rad/s]"),
+                ));
+            }
         },
         _ => (json!(0.0), json!(0.0)),
     };
@@ -453,19 +516,28 @@ pub fn batch<'py>(
     let settings = PyScenario::from_value(py, s)?;
     let text = balls_json(py, balls, frame)?;
     let config = api::batch_config(&settings.request);
-    let results = py.detach(|| -> Result<Result<Vec<api::BallResult>, api::Error>, String> {
-        let records = match api::parse_balls(&text, frame) {
-            Ok(r) => r,
-            Err(e) => return Ok(Err(e)),
-        };
-        on_pool(threads, || records.par_iter().map(|r| api::run_ball(&config, r)).collect()).map(Ok)
-    });
+    let results = py.detach(
+        || -> Result<Result<Vec<api::BallResult>, api::Error>, String> {
+            let records = match api::parse_balls(&text, frame) {
+                Ok(r) => r,
+                Err(e) => return Ok(Err(e)),
+            };
+            on_pool(threads, || {
+                records
+                    .par_iter()
+                    .map(|r| api::run_ball(&config, r))
+                    .collect()
+            })
+            .map(Ok)
+        },
+    );
     let results = results
         .map_err(|m| errors::internal(py, m))?
         .map_err(|e| errors::bad_input(py, format!("balls: {e}")))?;
     let out = PyList::empty(py);
     for r in &results {
-        let v = api::ball_result_value(r, timing).map_err(|e| errors::internal(py, e.to_string()))?;
+        let v =
+            api::ball_result_value(r, timing).map_err(|e| errors::internal(py, e.to_string()))?;
         out.append(convert::to_py(py, &v)?)?;
     }
     Ok(out)
@@ -512,7 +584,10 @@ fn seed_arg(py: Python<'_>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
 fn trials_arg(py: Python<'_>, t: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     let n = convert::count(t, name).map_err(bad(py))?;
     if !(1..=api::MAX_TRIALS as u64).contains(&n) {
-        return Err(errors::bad_input(py, format!("{name}: {n} must lie in 1..={}", api::MAX_TRIALS)));
+        return Err(errors::bad_input(
+            py,
+            format!("{name}: {n} must lie in 1..={}", api::MAX_TRIALS),
+        ));
     }
     Ok(n as usize)
 }
@@ -570,7 +645,9 @@ pub fn robustness<'py>(
     let report = py
         .detach(|| {
             on_pool(threads, || {
-                api::study(req, n, seed, sig, |jobs, job| (0..jobs).into_par_iter().map(job).collect())
+                api::study(req, n, seed, sig, |jobs, job| {
+                    (0..jobs).into_par_iter().map(job).collect()
+                })
             })
         })
         .map_err(|m| errors::internal(py, m))?
@@ -622,7 +699,10 @@ pub fn robustness_trials<'py>(
     if !(a < b && b <= api::MAX_TRIALS) {
         return Err(errors::bad_input(
             py,
-            format!("start, stop: [{a}, {b}) must be a non-empty range within 0..={}", api::MAX_TRIALS),
+            format!(
+                "start, stop: [{a}, {b}) must be a non-empty range within 0..={}",
+                api::MAX_TRIALS
+            ),
         ));
     }
     let seed = seed_arg(py, seed)?;
@@ -630,7 +710,9 @@ pub fn robustness_trials<'py>(
     let recs = py
         .detach(|| {
             on_pool(threads, || {
-                api::trials(req, seed, &sig, a, b, |jobs, job| (0..jobs).into_par_iter().map(job).collect())
+                api::trials(req, seed, &sig, a, b, |jobs, job| {
+                    (0..jobs).into_par_iter().map(job).collect()
+                })
             })
         })
         .map_err(|m| errors::internal(py, m))?
@@ -674,7 +756,8 @@ pub fn robustness_report<'py>(
     .sigmas(py, req)?;
     let n = trials_arg(py, trials, "trials")?;
     let seed = seed_arg(py, seed)?;
-    let v = convert::to_value(records).map_err(|b| errors::bad_input(py, format!("records: {}", b.message())))?;
+    let v = convert::to_value(records)
+        .map_err(|b| errors::bad_input(py, format!("records: {}", b.message())))?;
     let recs: Vec<api::TrialRecord> = serde_path_to_error::deserialize(v)
         .map_err(|e| errors::bad_input(py, format!("records: at {}: {}", e.path(), e.inner())))?;
     let report = py
