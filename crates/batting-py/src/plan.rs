@@ -283,7 +283,7 @@ impl PyPlan {
     /// Planned impact time t_i, s.
     #[getter]
     fn impact_time(&self) -> f64 {
-        self.plan.impact.time
+        api::summary(&self.plan).impact_time
     }
     /// Ball centre at the impact p_B^i, m, shape (3,).
     #[getter]
@@ -519,7 +519,7 @@ impl PyTrajectory {
     /// The planned impact time t_i, s.
     #[getter]
     fn impact_time(&self) -> f64 {
-        self.plan.impact.time
+        api::summary(&self.plan).impact_time
     }
     /// End of the sampled command, t_i + δ + 0.1 s (later times are defined: the paddle
     /// comes to rest).

@@ -219,7 +219,7 @@ impl PyReplanner {
             .ok()
             .and_then(|g| {
                 g.1.as_ref()
-                    .map(|p| format!("last impact at t = {:.4} s", p.impact.time))
+                    .map(|p| format!("last impact at t = {:.4} s", api::summary(p).impact_time))
             })
             .unwrap_or_else(|| "no plan yet".into());
         format!(
