@@ -30,18 +30,24 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--cli", default=str(HERE.parents[2] / "target" / "release" / "batting"))
     ap.add_argument("--iterations", type=int, default=5000)
+    ap.add_argument("--no-cli", action="store_true", help="skip `batting bench` (gap measure only)")
     ap.add_argument("--scenario", default=str(SHARED / "reference" / "moving-paddle-example.json"))
     a = ap.parse_args()
 
     s = batting.Scenario.from_file(a.scenario)
     for _ in range(50):
         batting.plan(s)
-    bench = json.loads(
-        subprocess.run(
-            [a.cli, "bench", a.scenario, "--iterations", str(a.iterations), "--json"],
-            check=True, capture_output=True, text=True,
-        ).stdout
-    )
+    def run_bench():
+        if a.no_cli:
+            return {"median_us": {"total": float("nan")}}
+        return json.loads(
+            subprocess.run(
+                [a.cli, "bench", a.scenario, "--iterations", str(a.iterations), "--json"],
+                check=True, capture_output=True, text=True,
+            ).stdout
+        )
+
+    bench = run_bench()
     walls, gaps = [], []
     for _ in range(a.iterations):
         t0 = time.perf_counter_ns()
@@ -49,12 +55,7 @@ def main() -> None:
         wall = (time.perf_counter_ns() - t0) * 1e-3
         walls.append(wall)
         gaps.append(wall - p.timing_us["total"])
-    bench2 = json.loads(
-        subprocess.run(
-            [a.cli, "bench", a.scenario, "--iterations", str(a.iterations), "--json"],
-            check=True, capture_output=True, text=True,
-        ).stdout
-    )
+    bench2 = run_bench()
     rust = 0.5 * (bench["median_us"]["total"] + bench2["median_us"]["total"])
     py = statistics.median(walls)
     # sample(1000) of the Sec. 6.1 stroke (t_i = 0.5 s: 0.62 s of command, 621 samples).
