@@ -1,7 +1,23 @@
-//! Golden outputs: the binary's public outputs, byte for byte, as the 0.1.0 build (before the
-//! top layer was split into crates) wrote them. A change to any of them is a change of a
-//! public interface or of a number, and must be made on purpose (regenerate the file with
-//! the command in its test and say why in the change).
+//! Golden outputs: the binary's public outputs, byte for byte. A change to any of them is a
+//! change of a public interface or of a number, and must be made on purpose (regenerate the
+//! file with the command in its test and say why in the change).
+//!
+//! History: written by the 0.1.0 build (before the top layer was split into crates; the
+//! files stayed as they were through the split). Regenerated after the cold-plan speed work (the shooting BVP
+//! started by Newton, the backward solve's coarse steering flights), which stops the
+//! iterative solves at other iterates inside the same tolerances. The schema did not
+//! change, nor any count, outcome or string; the numbers moved, at most (old against new,
+//! every number of each file compared):
+//! - plans: costs by 6.3e-8 (paper Sec. 6.1: 1.4e-8), i.e. 1.6e-10 relative (the cost
+//!   quadrature's rtol is 1e-10); command accelerations by 2.3e-8 m/s² (5.3e-9), spin
+//!   after impact 2.7e-9 rad/s (2.1e-10), velocities 8.1e-10 m/s, landing point 3.2e-10 m,
+//!   orientations 7.7e-11, positions 4.2e-11 m;
+//! - simulations: landing point 3.2e-10 m, landing time 1.2e-10 s (the backward solve's
+//!   landing tolerance is 1e-9 m);
+//! - robustness study: nominal landing error 3.2e-10 m, landing-error percentiles 8.1e-11 m;
+//! - serves batch (2,704 serves, both modes; the same outcome for every serve): spin after
+//!   impact 6.0e-9 rad/s, velocity after 2.0e-9 m/s, landing error 1.1e-9 m (the largest
+//!   landing error is 1.15e-9 m now, 1.22e-9 m before), impact time 1.6e-12 s.
 //!
 //! Kept small: the plans at a 20 Hz command rate, a 200-trial study, and, for the batch over
 //! the 2,704 DeepMind serves (1-2 MB of output per mode), only the SHA-256 of the output.
