@@ -3,9 +3,9 @@
 //! file with the command in its test and say why in the change).
 //!
 //! History: written by the 0.1.0 build (before the top layer was split into crates; the
-//! files stayed as they were through the split). Regenerated after the cold-plan speed work (the shooting BVP
-//! started by Newton, the backward solve's coarse steering flights), which stops the
-//! iterative solves at other iterates inside the same tolerances. The schema did not
+//! files stayed as they were through the split). Regenerated after the cold-plan speed work
+//! (the shooting BVP started by Newton, the backward solve's coarse steering flights),
+//! which stops the iterative solves at other iterates inside the same tolerances. The schema did not
 //! change, nor any count, outcome or string; the numbers moved, at most (old against new,
 //! every number of each file compared):
 //! - plans: costs by 6.3e-8 (paper Sec. 6.1: 1.4e-8), i.e. 1.6e-10 relative (the cost

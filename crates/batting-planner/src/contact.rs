@@ -31,31 +31,54 @@ impl BallPath {
         t1: f64,
         opts: &FlightOptions,
     ) -> Result<Self, Error> {
+        let mut path = Self::placeholder();
+        path.fly(params, t0, state, t1, opts)?;
+        Ok(path)
+    }
+
+    /// A path that is one constant segment at rest at the origin: storage for [`Self::fly`].
+    fn placeholder() -> Self {
+        Self {
+            segs: [DenseSegment::constant(0.0, nalgebra::SVector::zeros()); BALL_PATH_CAPACITY],
+            len: 1,
+            spin: Vector3::zeros(),
+        }
+    }
+
+    /// [`Self::new`] in place: overwrites only the segments the flight needs (a path built
+    /// and returned by value writes and copies all 64 kB of its storage). The result is the
+    /// same, bit for bit. On an error the path is left valid (at least one segment) but
+    /// holds no particular flight.
+    fn fly(
+        &mut self,
+        params: &ball_dynamics::Parameters,
+        t0: f64,
+        state: &BallState,
+        t1: f64,
+        opts: &FlightOptions,
+    ) -> Result<(), Error> {
         state.validate()?;
         let model = FullModel::new(params, state.spin);
         let y0 = state.to_vector();
         let mut st = Stepper::new(&model, t0, y0, t1, &opts.integrator)?;
-        let empty = DenseSegment::<6>::constant(t0, y0);
-        let mut path = Self {
-            segs: [empty; BALL_PATH_CAPACITY],
-            len: 0,
-            spin: state.spin,
-        };
+        // t0 == t1: the constant segment is the path.
+        self.segs[0] = DenseSegment::<6>::constant(t0, y0);
+        self.len = 1;
+        self.spin = state.spin;
+        let mut len = 0;
         while !st.is_done() {
             let seg = st.step()?;
-            if path.len == BALL_PATH_CAPACITY {
+            if len == BALL_PATH_CAPACITY {
                 return Err(Error::Capacity {
                     what: "ball path segments",
                     capacity: BALL_PATH_CAPACITY,
                 });
             }
-            path.segs[path.len] = *seg;
-            path.len += 1;
+            self.segs[len] = *seg;
+            len += 1;
         }
-        if path.len == 0 {
-            path.len = 1; // t0 == t1: the constant segment.
-        }
-        Ok(path)
+        self.len = len.max(1);
+        Ok(())
     }
 
     /// Start of the path, s.
@@ -119,15 +142,26 @@ pub fn early_contact_clearance(
     motion: &PaddleMotion,
 ) -> Result<Clearance, Error> {
     let (tb0, s0) = ball_start;
-    let t_hi = motion.arc_end();
-    let path = BallPath::new(
-        &params.ball,
-        *tb0,
-        s0,
-        t_hi.max(*tb0),
-        &FlightOptions::planning(),
-    )?;
-    clearance_along(params, *tb0, |t| Ok(path.eval(t)), motion)
+    let t1 = motion.arc_end().max(*tb0);
+    let check = |path: &mut BallPath| {
+        path.fly(&params.ball, *tb0, s0, t1, &FlightOptions::planning())?;
+        clearance_along(params, *tb0, |t| Ok(path.eval(t)), motion)
+    };
+    BALL_PATH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut path) => check(&mut path),
+        // Only a re-entrant call could find it in use.
+        Err(_) => check(&mut BallPath::placeholder()),
+    })
+}
+
+std::thread_local! {
+    /// The incoming ball's path of [`early_contact_clearance`]: one per thread, made when the
+    /// thread first checks. A [`BallPath`] made per check and returned by value wrote and
+    /// copied its 64 kB several times, a quarter of a cold plan's instructions; the check
+    /// refills only the segments its flight needs, and a path holds nothing between checks,
+    /// so sharing one changes no result. Without a destructor (its parts are `Copy`), so
+    /// its use allocates nothing.
+    static BALL_PATH: core::cell::RefCell<BallPath> = core::cell::RefCell::new(BallPath::placeholder());
 }
 
 /// [`early_contact_clearance`] for a ball on a hybrid path through table bounces (built
