@@ -1,6 +1,7 @@
 //! The warm start of shooting (`Options::warm_start`, for replanning mid-stroke): read from
-//! a solved trajectory at the replan time, it converges to the cold solution in far fewer
-//! integrations; a failing warm start falls back to the cold path. And the stored first
+//! a solved trajectory at the replan time, it converges to the cold solution in a few
+//! integrations (since the cold start takes Newton steps from the closed form, about as
+//! few as the cold start's); a failing warm start falls back to the cold path. And the stored first
 //! integral `c` of (14a) against finite differences of the trajectory itself.
 
 mod common;
@@ -99,6 +100,12 @@ fn replanning_from_a_point_of_the_trajectory_reproduces_it() {
         // ones (observed: 2–3 and 1–2 over these three replan times; at 0.01 s it took
         // 108 steps against the warm start's 72, at 0.06 s 23 against 25).
         assert!(sc.residual_evaluations <= 3 && sc.jacobian_evaluations <= 2);
+        // From a point of its own solution the warm start needs no more integrations than
+        // the cold start (observed: 3 against 5, 5 and 3).
+        assert!(
+            sh.residual_evaluations + sh.jacobian_evaluations
+                <= sc.residual_evaluations + sc.jacobian_evaluations
+        );
         // The restriction of the first solution solves the replan (Bellman): all three agree.
         assert_same(&hot, &cold, "warm against cold");
         let restricted = |t: f64| first.eval(t).unwrap();
@@ -150,8 +157,8 @@ fn a_refined_end_state_converges_from_the_previous_solution() {
 }
 
 /// Random replans: a random moving problem, a random replan time, a random refinement of
-/// the end state; the warm start converges (or falls back) to the cold solution, and saves
-/// integrations overall.
+/// the end state; the warm start converges to the cold solution, with about the cold
+/// start's work.
 #[test]
 fn random_replans_converge_to_the_cold_solution() {
     const CASES: u32 = 32;
@@ -166,6 +173,7 @@ fn random_replans_converge_to_the_cold_solution() {
     let ran = Cell::new(0u32);
     let converged = Cell::new(0u32);
     let (warm_work, cold_work) = (Cell::new(0usize), Cell::new(0usize));
+    let (warm_integrations, cold_integrations) = (Cell::new(0usize), Cell::new(0usize));
     let strategy = (
         (0.5..2.5f64, -1.0..1.0f64, 0.5..2.0f64, -0.5..0.5f64),
         proptest::array::uniform3(-5.0..5.0f64),
@@ -218,22 +226,54 @@ fn random_replans_converge_to_the_cold_solution() {
             prop_assert!(dr <= tol_r && dw <= tol_w, "{:e} rad, {:e} rad/s", dr, dw);
             warm_work.set(warm_work.get() + sh.integration_steps);
             cold_work.set(cold_work.get() + sc.integration_steps);
+            let (wi, ci) = (
+                sh.residual_evaluations + sh.jacobian_evaluations,
+                sc.residual_evaluations + sc.jacobian_evaluations,
+            );
+            // At most one integration more than the cold start: the warm start integrates
+            // the Jacobian at its guess where the cold start's first Newton step from the
+            // closed form may need none of its own (measured over the 32: excess -1..=1),
+            // and within three Newton/chord iterations each (measured: at most 3 + 3).
+            prop_assert!(wi <= ci + 1, "warm {} integrations, cold {}", wi, ci);
+            prop_assert!(
+                sh.residual_evaluations <= 3 && sh.jacobian_evaluations <= 3,
+                "{:?}",
+                sh
+            );
+            warm_integrations.set(warm_integrations.get() + wi);
+            cold_integrations.set(cold_integrations.get() + ci);
             ran.set(ran.get() + 1);
             Ok(())
         })
         .unwrap();
     eprintln!(
-        "{} replans, {} converged from the warm start; integration steps: warm {}, cold {}",
+        "{} replans, {} converged from the warm start; integrations: warm {}, cold {}; \
+         integration steps: warm {}, cold {}",
         ran.get(),
         converged.get(),
+        warm_integrations.get(),
+        cold_integrations.get(),
         warm_work.get(),
         cold_work.get()
     );
     assert!(ran.get() >= CASES * 3 / 4, "only {} cases ran", ran.get());
     assert_eq!(converged.get(), ran.get());
-    // No work comparison: since the cold start takes Newton steps from the closed form, it
-    // does about the warm start's work on these replans (measured: 2690 against 2964
-    // integration steps over the 32), so which is cheaper is not a property to pin.
+    // Overall about the cold start's work: since the cold start takes Newton steps from the
+    // closed form, the warm start no longer saves work on these replans (measured: 154
+    // against 146 integrations, 2964 against 2690 steps over the 32), but it must not cost
+    // more than a tenth more integrations, nor a quarter more steps.
+    assert!(
+        10 * warm_integrations.get() <= 11 * cold_integrations.get(),
+        "warm {} integrations, cold {}",
+        warm_integrations.get(),
+        cold_integrations.get()
+    );
+    assert!(
+        4 * warm_work.get() <= 5 * cold_work.get(),
+        "warm {} steps, cold {}",
+        warm_work.get(),
+        cold_work.get()
+    );
 }
 
 #[test]
