@@ -157,7 +157,7 @@ pub fn early_contact_clearance(
 std::thread_local! {
     /// The incoming ball's path of [`early_contact_clearance`]: one per thread, made when the
     /// thread first checks. A [`BallPath`] made per check and returned by value wrote and
-    /// copied its 64 kB several times, a quarter of a cold plan's instructions; the check
+    /// copied its 64 kB several times, a third of a cold plan's instructions; the check
     /// refills only the segments its flight needs, and a path holds nothing between checks,
     /// so sharing one changes no result. Without a destructor (its parts are `Copy`), so
     /// its use allocates nothing.
