@@ -133,6 +133,7 @@ pub fn physical_scenario(u: &[f64; UNIFORMS]) -> Scenario {
         method: None,
         parameters: None,
         paddle_limits: None,
+        robot: None,
     }
 }
 

@@ -12,6 +12,22 @@ use crate::failure::Failure;
 /// file (a log, a device) from being read without end.
 pub const MAX_INPUT_BYTES: u64 = 1 << 20;
 
+/// Reads `path` (as [`read_scenario`]) and validates it into the planner's request, a
+/// relative `robot.urdf` path read from the scenario file's directory (the current
+/// directory for standard input).
+pub fn read_request(path: &Path) -> Result<batting_planner::PlanRequest, Failure> {
+    let scenario = read_scenario(path)?;
+    let dir = if path.as_os_str() == "-" {
+        Path::new(".")
+    } else {
+        match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        }
+    };
+    Ok(scenario.to_request_in(dir)?)
+}
+
 /// Reads and parses `path` (`-`: standard input). TOML by the extension `.toml`, JSON by
 /// `.json`, otherwise by content.
 pub fn read_scenario(path: &Path) -> Result<Scenario, Failure> {

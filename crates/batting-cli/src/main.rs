@@ -40,7 +40,7 @@ static ALLOCATOR: alloc::Counting = alloc::Counting::new();
 fn run(cli: Cli) -> Result<String, Failure> {
     match cli.command {
         Command::Plan(a) => {
-            let req = input::read_scenario(&a.file)?.to_request()?;
+            let req = input::read_request(&a.file)?;
             let p = plan(&req)?;
             check_command_length(&p, a.rate)?;
             let opts = OutputOptions {
@@ -51,7 +51,7 @@ fn run(cli: Cli) -> Result<String, Failure> {
             render(a.common.json, &out, text::plan)
         }
         Command::Simulate(a) => {
-            let req = input::read_scenario(&a.file)?.to_request()?;
+            let req = input::read_request(&a.file)?;
             let p = plan(&req)?;
             let report = simulate(&req, &p)?;
             render(
@@ -61,7 +61,7 @@ fn run(cli: Cli) -> Result<String, Failure> {
             )
         }
         Command::Bench(a) => {
-            let req = input::read_scenario(&a.file)?.to_request()?;
+            let req = input::read_request(&a.file)?;
             let out = bench::run(&req, a.iterations, || ALLOCATOR.allocations())?;
             render(a.common.json, &out, text::bench)
         }

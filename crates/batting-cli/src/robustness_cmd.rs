@@ -455,7 +455,7 @@ pub fn table(out: &RobustnessOutput, name: &str) -> String {
 /// Runs `batting robustness`: the whole output, rendered before anything is written (the
 /// plot, if asked for, is written first; a failure to write it fails the command).
 pub fn run(a: &RobustnessArgs) -> Result<String, Failure> {
-    let req = crate::input::read_scenario(&a.file)?.to_request()?;
+    let req = crate::input::read_request(&a.file)?;
     let truth = robustness::truth_state(&req)?;
     let cfg = StudyConfig {
         trials: a.trials as usize,

@@ -346,6 +346,7 @@ pub fn scenario_from_impact_state(
         method: None,
         parameters: None,
         paddle_limits: None,
+        robot: None,
     })
 }
 

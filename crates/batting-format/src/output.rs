@@ -55,6 +55,162 @@ pub struct PlanOutput {
     /// Wall-clock time of each stage, µs (absent with `--no-timing`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing_us: Option<TimingOut>,
+    /// With a robot: the joint-space plan the arm executes (absent without one). `paddle`
+    /// and `command` are then its forward kinematics; `trajectory` is the SE(3) paddle
+    /// plan it replaces.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joints: Option<JointsOut>,
+}
+
+/// The joint-space plan: a cubic per joint from the start state at t = 0 to the impact
+/// state at t_i, then a cubic follow-through to rest. Vectors are in chain order (`names`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct JointsOut {
+    /// The URDF names of the moving joints from `base_link` to `tip_link`, in chain order
+    /// (the order of `acceleration_limits`, `rest` and `start`).
+    pub names: Vec<String>,
+    /// The joint state at t_i.
+    pub impact: JointStateOut,
+    /// Sample times at the command rate, from 0 to the first sample at rest, s.
+    pub t: Vec<f64>,
+    /// Positions at `t`, rad or m (one row per sample).
+    pub q: Vec<Vec<f64>>,
+    /// Velocities at `t`, rad/s or m/s.
+    pub qd: Vec<Vec<f64>>,
+    /// Accelerations at `t`, rad/s² or m/s².
+    pub qdd: Vec<Vec<f64>>,
+    /// The cubics' coefficients.
+    pub cubics: CubicsOut,
+    /// The impact IK's residuals.
+    pub ik_residuals: IkResidualsOut,
+    /// The paddle's angular velocity at t_i, body frame, rad/s (the arm's; it moves the
+    /// contact point's velocity when contact is off-centre).
+    pub paddle_angular_velocity: [f64; 3],
+    /// √det(J_v J_vᵀ) of the paddle centre's linear Jacobian at the impact.
+    pub manipulability: f64,
+    /// Σ w_j ∫q̈_j² over [0, t_i] (w = 1 for revolute joints, 1/ℓ² with ℓ = 1 m for
+    /// prismatic ones).
+    pub stroke_cost: f64,
+    /// The same over the follow-through.
+    pub follow_cost: f64,
+    /// The smallest distance to each kind of joint limit over the whole motion.
+    pub margins: MarginsOut,
+    /// The lowest paddle-centre height above the table top while over the table, m, and
+    /// when, s (null: never over the table); sampled every 1 ms.
+    pub table_clearance: Option<[f64; 2]>,
+}
+
+/// A joint state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct JointStateOut {
+    /// Positions, rad or m.
+    pub q: Vec<f64>,
+    /// Velocities, rad/s or m/s.
+    pub qd: Vec<f64>,
+}
+
+/// The cubics q_j(τ) = c0 + c1 τ + c2 τ² + c3 τ³ per joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CubicsOut {
+    /// The strokes on [0, t_i], τ = t.
+    pub stroke: Vec<[f64; 4]>,
+    /// The follow-throughs on [0, follow_duration], τ = t − t_i.
+    pub follow: Vec<[f64; 4]>,
+    /// Follow-through duration, s (the shortest within the acceleration limits).
+    pub follow_duration: f64,
+}
+
+/// The impact IK's residuals.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct IkResidualsOut {
+    /// |p(q) − p*|, m.
+    pub position: f64,
+    /// Angle between the paddle normal and the planned one, rad.
+    pub normal_angle: f64,
+    /// |J_v q̇ − v*|, m/s.
+    pub velocity: f64,
+}
+
+/// The margins to the joint limits over the whole motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct MarginsOut {
+    /// To the position limits (rad or m).
+    pub position: MarginOut,
+    /// To the velocity limits.
+    pub velocity: MarginOut,
+    /// To the acceleration limits.
+    pub acceleration: MarginOut,
+}
+
+/// The smallest margin to one kind of limit, and where.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct MarginOut {
+    /// The margin (unit of the joint; null if unbounded, e.g. a continuous joint).
+    pub margin: Option<f64>,
+    /// The joint where it is smallest.
+    pub joint: String,
+}
+
+impl JointsOut {
+    /// The joint plan sampled at `rate_hz` from 0 to the first sample at rest.
+    pub fn new(j: &batting_planner::arm::JointPlan, rate_hz: f64) -> Self {
+        let names: Vec<String> = j.joint_names().map(|n| n.as_str().to_string()).collect();
+        let st = &j.stroke;
+        let n = st.dof();
+        let end = st.end_time();
+        let dt = 1.0 / rate_hz;
+        let count = (end / dt).ceil() as usize;
+        let (mut t, mut q, mut qd, mut qdd) = (
+            Vec::with_capacity(count + 1),
+            Vec::with_capacity(count + 1),
+            Vec::with_capacity(count + 1),
+            Vec::with_capacity(count + 1),
+        );
+        for k in 0..=count {
+            let tk = k as f64 * dt;
+            let (a, b, c) = st.sample(tk);
+            t.push(tk);
+            q.push(a.as_slice().to_vec());
+            qd.push(b.as_slice().to_vec());
+            qdd.push(c.as_slice().to_vec());
+        }
+        let margin = |m: &arm_kinematics::Margin| MarginOut {
+            margin: m.margin.is_finite().then_some(m.margin),
+            joint: names.get(m.joint).cloned().unwrap_or_default(),
+        };
+        let s = &j.solution;
+        Self {
+            impact: JointStateOut {
+                q: s.state.q.as_slice().to_vec(),
+                qd: s.state.qd.as_slice().to_vec(),
+            },
+            t,
+            q,
+            qd,
+            qdd,
+            cubics: CubicsOut {
+                stroke: st.stroke[..n].iter().map(|c| c.c).collect(),
+                follow: st.follow[..n].iter().map(|c| c.c).collect(),
+                follow_duration: st.follow_duration,
+            },
+            ik_residuals: IkResidualsOut {
+                position: s.position_residual,
+                normal_angle: s.normal_residual,
+                velocity: s.velocity_residual,
+            },
+            paddle_angular_velocity: v3(&j.paddle_angular_velocity),
+            manipulability: s.manipulability,
+            stroke_cost: st.stroke_cost,
+            follow_cost: st.follow_cost,
+            margins: MarginsOut {
+                position: margin(&st.margins.position),
+                velocity: margin(&st.margins.velocity),
+                acceleration: margin(&st.margins.acceleration),
+            },
+            table_clearance: j.table_clearance.map(|(h, t)| [h, t]),
+            names,
+        }
+    }
 }
 
 /// The ball at the impact.
@@ -154,7 +310,7 @@ pub struct TrajectorySample {
 pub struct CommandOut {
     /// Hz.
     pub rate_hz: f64,
-    /// From 0 to t_i + δ + 0.1 s.
+    /// From 0 to t_i + δ + 0.1 s (on an arm, to the end of the follow-through if later).
     pub samples: Vec<CommandSample>,
 }
 
@@ -256,7 +412,10 @@ impl PlanOutput {
                 angular_velocity: v3(&s.angular_velocity),
             });
         }
-        let t_end = plan.impact.time + plan.motion.delta + COMMAND_TAIL;
+        let mut t_end = plan.impact.time + plan.motion.delta + COMMAND_TAIL;
+        if let Some(j) = &plan.joints {
+            t_end = t_end.max(j.stroke.end_time());
+        }
         let dt = 1.0 / opts.command_rate_hz;
         let n = (t_end / dt).floor();
         if !(n.is_finite() && n < MAX_COMMAND_SAMPLES as f64) {
@@ -273,7 +432,11 @@ impl PlanOutput {
         let mut cmd = Vec::with_capacity(n + 2);
         for k in 0..=n {
             let t = k as f64 * dt;
-            let s = plan.motion.eval(t)?;
+            // On an arm the command is the forward kinematics of the joint plan.
+            let s = match &plan.joints {
+                Some(j) => j.paddle_at(t)?,
+                None => plan.motion.eval(t)?,
+            };
             cmd.push(CommandSample {
                 t,
                 position: v3(&s.position),
@@ -347,6 +510,10 @@ impl PlanOutput {
                 trajectory: plan.timing.trajectory,
                 total: plan.timing.total,
             }),
+            joints: plan
+                .joints
+                .as_ref()
+                .map(|j| JointsOut::new(j, opts.command_rate_hz)),
         };
         Ok(out)
     }

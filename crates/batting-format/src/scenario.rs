@@ -6,6 +6,8 @@
 //! clock of the track's timestamps). Unknown fields are rejected, so a typo never falls back
 //! silently to a default.
 
+use std::path::Path;
+
 use nalgebra::Vector3;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -20,6 +22,7 @@ use batting_planner::request::{
 pub use batting_planner::request::{ContactModel, Method, Objective};
 
 use crate::overrides::ParameterOverrides;
+use crate::robot::RobotSpec;
 
 /// A planning scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -49,6 +52,11 @@ pub struct Scenario {
     /// infeasible. Default: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub paddle_limits: Option<PaddleLimitsSpec>,
+    /// The arm the paddle is mounted on (a URDF and its placement, limits and start
+    /// state): the stroke is then planned in joint space. Not allowed with `paddle` (the
+    /// paddle starts where the arm's start state puts it). Default: none, a free paddle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotSpec>,
 }
 
 /// The incoming ball: either `position`, `velocity` and `spin` (its state at t = 0), or
@@ -257,8 +265,15 @@ fn finite(x: f64, field: &'static str) -> Result<f64, Error> {
 }
 
 impl Scenario {
-    /// Validates every field and builds the planner's request.
+    /// Validates every field and builds the planner's request; a relative `robot.urdf`
+    /// path is relative to the current directory (see [`Scenario::to_request_in`]).
     pub fn to_request(&self) -> Result<PlanRequest, Error> {
+        self.to_request_in(Path::new("."))
+    }
+
+    /// Validates every field and builds the planner's request, reading a relative
+    /// `robot.urdf` path from `dir` (the scenario file's directory).
+    pub fn to_request_in(&self, dir: &Path) -> Result<PlanRequest, Error> {
         let mut params = PlannerParameters::serra2016();
         if let Some(o) = &self.parameters {
             params = o.apply(params)?;
@@ -380,9 +395,22 @@ impl Scenario {
         }
         let sy = finite(self.target.spin.y, "target.spin.y")?;
         let sz = finite(self.target.spin.z, "target.spin.z")?;
-        let paddle = match &self.paddle {
-            None => PaddleStart::paper(),
-            Some(p) => PaddleStart {
+        let robot = match &self.robot {
+            None => None,
+            Some(r) => Some(r.load(dir)?),
+        };
+        let paddle = match (&self.paddle, &robot) {
+            (Some(_), Some(_)) => {
+                return Err(Error::InvalidField {
+                    field: "paddle",
+                    reason: "is not allowed with robot: the paddle starts where the arm's \
+                             start state puts it (robot.start)"
+                        .into(),
+                });
+            }
+            (None, Some(arm)) => arm.paddle_start()?,
+            (None, None) => PaddleStart::paper(),
+            (Some(p), None) => PaddleStart {
                 position: finite3(&p.position, "paddle.position")?,
                 orientation: orientation_from_rows(&p.orientation, "paddle.orientation")?,
                 velocity: finite3(&p.velocity, "paddle.velocity")?,
@@ -404,6 +432,7 @@ impl Scenario {
                 None => PaddleLimits::unlimited(),
                 Some(l) => l.limits()?,
             },
+            robot,
         })
     }
 }

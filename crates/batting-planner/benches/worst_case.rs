@@ -106,6 +106,7 @@ fn physical_scenario(u: &[f64; 32]) -> Scenario {
         method: None,
         parameters: None,
         paddle_limits: None,
+        robot: None,
     }
 }
 

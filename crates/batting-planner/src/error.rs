@@ -54,6 +54,22 @@ pub enum Error {
         /// When the peak occurs, s.
         time: f64,
     },
+    /// The arm cannot execute the plan: the impact is out of its reach, at a singular
+    /// configuration, or its joint stroke exceeds a position, velocity or acceleration limit
+    /// (the message names the joint and the excess).
+    #[error("infeasible plan on the arm: {0}")]
+    ArmInfeasible(#[from] arm_kinematics::ArmError),
+    /// The arm's paddle centre goes below the table top while over the table.
+    #[error(
+        "infeasible plan on the arm: the paddle centre is {depth:.4} m below the table top at \
+         t = {time:.4} s"
+    )]
+    PaddleBelowTable {
+        /// When (the lowest sample), s.
+        time: f64,
+        /// How far below the table top, m.
+        depth: f64,
+    },
     /// A fixed-capacity buffer of the planner is too small for this request.
     #[error("capacity exceeded: {what} needs more than {capacity} entries")]
     Capacity {

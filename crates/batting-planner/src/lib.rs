@@ -28,6 +28,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod arm;
 pub mod contact;
 mod error;
 pub mod impact;

@@ -74,13 +74,25 @@ pub enum UnreturnableReason {
         /// The earliest impact time, s.
         earliest: f64,
     },
+    /// With an arm: at no candidate impact time in the workspace can the arm strike the
+    /// ball within its reach and its joint limits. `reason` is the first candidate's (out
+    /// of reach with the closest distance, singular with the manipulability, or the joint
+    /// and the excess of its position, velocity or acceleration limit).
+    ArmCannotStrike {
+        /// The first candidate impact time, s.
+        time: f64,
+        /// Why the arm cannot strike there.
+        reason: arm_kinematics::ArmError,
+    },
 }
 
 impl UnreturnableReason {
     /// A stable code for the reason (for counting and machine output): `net`,
     /// `missed_table`, `no_bounce_on_our_half`, `second_bounce_on_our_half`,
     /// `bounced_back_over_the_net`, `below_z_min`, `rolling`, `not_reached`,
-    /// `not_in_workspace`, `too_early`.
+    /// `not_in_workspace`, `too_early`; with an arm `arm_unreachable`, `arm_singular`,
+    /// `arm_joint_limit`, `arm_velocity_limit`, `arm_acceleration_limit` (`arm_other` for
+    /// any other arm failure).
     pub fn code(&self) -> &'static str {
         match self {
             Self::NetHit { .. } => "net",
@@ -93,6 +105,17 @@ impl UnreturnableReason {
             Self::NotReached { .. } => "not_reached",
             Self::NotInWorkspace => "not_in_workspace",
             Self::TooEarly { .. } => "too_early",
+            Self::ArmCannotStrike { reason, .. } => {
+                use arm_kinematics::ArmError as A;
+                match reason {
+                    A::Unreachable { .. } => "arm_unreachable",
+                    A::Singular { .. } => "arm_singular",
+                    A::JointLimit { .. } => "arm_joint_limit",
+                    A::VelocityLimit { .. } => "arm_velocity_limit",
+                    A::AccelerationLimit { .. } => "arm_acceleration_limit",
+                    _ => "arm_other",
+                }
+            }
         }
     }
 }
@@ -154,6 +177,11 @@ impl fmt::Display for UnreturnableReason {
                 f,
                 "it reaches the impact plane at t = {time:.4} s, before the earliest possible \
                  impact at t = {earliest:.4} s"
+            ),
+            Self::ArmCannotStrike { time, reason } => write!(
+                f,
+                "the arm cannot strike it at any time in the workspace (first candidate \
+                 t = {time:.4} s: {reason})"
             ),
         }
     }

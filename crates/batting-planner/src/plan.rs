@@ -4,6 +4,7 @@
 use ball_dynamics::BallState;
 use nalgebra::{Rotation3, Vector3};
 
+use crate::arm::JointPlan;
 use crate::stroke::PaddleMotion;
 
 /// The ball at the impact, before and after.
@@ -82,4 +83,8 @@ pub struct Plan {
     /// The incoming ball's state at the start of its known flight (t = 0 for a state,
     /// the last measurement's time for a track).
     pub ball_start: (f64, BallState),
+    /// With an arm ([`crate::PlanRequest::robot`]): the joint-space plan, which is what the
+    /// arm executes; `paddle` is then its forward kinematics at the impact and `motion` the
+    /// SE(3) paddle plan it replaces (kept for comparison and for the early-contact check).
+    pub joints: Option<JointPlan>,
 }

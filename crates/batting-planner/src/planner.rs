@@ -16,7 +16,7 @@ use crate::stages::{
     SEARCH_LANDING_TOLERANCE, Stroke, check_above_floor, check_plan, full_landing_tolerance,
     known_ball, micros, objective_value, stroke,
 };
-use crate::{Error, impact};
+use crate::{Error, arm, impact};
 
 /// Plans a stroke. Allocates nothing on the heap.
 ///
@@ -70,6 +70,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
             &opts,
         )?),
     };
+    // The last impact configuration found (the workspace search's), the final IK's guess.
+    let mut arm_guess: Option<arm::JointVec> = None;
     let (t_i, impact_state, on_path) = match (free_flight, &path, req.impact) {
         (Some(at), _, _) => (req.impact_time, at, false),
         (None, Some(path), ImpactSelection::Time) => {
@@ -94,11 +96,39 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
             (t, at, true)
         }
         (None, Some(path), ImpactSelection::Workspace(ws)) => {
+            // With an arm the objective is the joint-space stroke cost, and a time the arm
+            // cannot strike at is inadmissible; the IK is warm-started along the candidates.
+            let mut first_arm_error: Option<(f64, arm::ArmError)> = None;
             let choice = impact::select_in_workspace(path, &ws, earliest, |t| {
                 let at = path.eval(t)?;
                 let st = stroke(req, &at, t, SEARCH_LANDING_TOLERANCE)?;
-                objective_value(ws.objective, &st)
-            })?;
+                let Some(robot) = &req.robot else {
+                    return objective_value(ws.objective, &st);
+                };
+                match arm::solve(
+                    robot,
+                    &st.motion.impact_position,
+                    &st.paddle.orientation,
+                    &st.paddle.velocity,
+                    t,
+                    arm_guess.as_ref(),
+                ) {
+                    Ok(sol) => {
+                        arm_guess = Some(sol.state.q);
+                        Ok(sol.cost)
+                    }
+                    Err(e) => {
+                        first_arm_error.get_or_insert((t, e));
+                        Err(e.into())
+                    }
+                }
+            });
+            let choice = match (choice, first_arm_error) {
+                (Err(Error::ArmInfeasible(_)), Some((time, reason))) => {
+                    return Err(UnreturnableReason::ArmCannotStrike { time, reason }.into());
+                }
+                (choice, _) => choice?,
+            };
             (choice.time, path.eval(choice.time)?, true)
         }
         // The hybrid path is built whenever free flight is not: this arm is never taken.
@@ -123,6 +153,39 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     let impact_position = motion.impact_position;
 
     check_above_floor(p, &impact_state)?;
+
+    // On an arm: the impact configuration, its joint stroke and checks; the plan's paddle
+    // at the impact is the arm's (forward kinematics).
+    let (joints, paddle_at_impact) = match &req.robot {
+        None => (
+            None,
+            PaddleAtImpact {
+                position: impact_position,
+                orientation: paddle.orientation,
+                velocity: paddle.velocity,
+            },
+        ),
+        Some(robot) => {
+            let sol = arm::solve(
+                robot,
+                &impact_position,
+                &paddle.orientation,
+                &paddle.velocity,
+                t_i,
+                arm_guess.as_ref(),
+            )?;
+            let jp = arm::joint_plan(robot, &sol)?;
+            let at = jp.paddle_at(t_i)?;
+            (
+                Some(jp),
+                PaddleAtImpact {
+                    position: at.position,
+                    orientation: at.orientation,
+                    velocity: at.velocity,
+                },
+            )
+        }
+    };
 
     let impact = ImpactPlan {
         time: t_i,
@@ -155,14 +218,11 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
     };
     Ok(Plan {
         impact,
-        paddle: PaddleAtImpact {
-            position: impact_position,
-            orientation: paddle.orientation,
-            velocity: paddle.velocity,
-        },
+        paddle: paddle_at_impact,
         motion,
         checks,
         timing,
         ball_start,
+        joints,
     })
 }

@@ -274,6 +274,15 @@ impl Replanner {
         warm: &WarmGuess,
         previous_impact_time: Option<f64>,
     ) -> Result<Replanned, Error> {
+        if req.robot.is_some() {
+            // Replanning on an arm (from the commanded joint state) is not built: refuse
+            // rather than replan the free-flying paddle the arm does not execute.
+            return Err(Error::InvalidField {
+                field: "robot",
+                reason: "replanning is not available on an arm (plan once from the start state)"
+                    .into(),
+            });
+        }
         let t_start = Instant::now();
         let p = &req.params;
         let opts = FlightOptions::planning();
@@ -411,6 +420,7 @@ impl Replanner {
             },
             motion,
             checks,
+            joints: None,
             timing: StageTimes {
                 forward: forward_us,
                 backward: backward_us,

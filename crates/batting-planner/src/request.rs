@@ -7,6 +7,7 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::Error;
+use crate::arm::Arm;
 pub use crate::impact::Objective;
 use crate::impact::{ImpactSelection, PaddleLimits};
 use crate::params::PlannerParameters;
@@ -155,4 +156,8 @@ pub struct PlanRequest {
     pub impact: ImpactSelection,
     /// Limits of the paddle's motion (default: none).
     pub limits: PaddleLimits,
+    /// The arm the paddle is mounted on (default: none, a free-flying paddle). With an arm
+    /// the stroke is planned in joint space ([`crate::arm`]) and `paddle` must be the
+    /// forward kinematics of the arm's start state ([`Arm::paddle_start`]).
+    pub robot: Option<Arm>,
 }

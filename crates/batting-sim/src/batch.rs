@@ -201,6 +201,8 @@ pub struct BatchConfig {
     pub params: PlannerParameters,
     /// Paddle limits.
     pub limits: PaddleLimits,
+    /// The arm, if the paddle is mounted on one (`paddle` is then its start's).
+    pub robot: Option<batting_planner::arm::Arm>,
 }
 
 impl BatchConfig {
@@ -221,6 +223,7 @@ impl BatchConfig {
             method: Method::Full,
             params,
             limits: PaddleLimits::unlimited(),
+            robot: None,
         }
     }
 
@@ -244,6 +247,7 @@ impl BatchConfig {
             params: self.params,
             impact: self.impact,
             limits: self.limits,
+            robot: self.robot.clone(),
         }
     }
 }

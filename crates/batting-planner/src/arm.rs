@@ -1,0 +1,238 @@
+//! The stroke on a robot arm (`arm-kinematics`): the paddle's impact state from the
+//! reset-map inverse is solved for the arm's joints (paddle centre, face normal and
+//! contact-point velocity: the reset map takes nothing else), and the arm reaches it by the
+//! joint-space minimum-acceleration stroke — a cubic per joint from the start state at t = 0
+//! to the impact state at t_i (the paper's minimum-acceleration path on the joint torus with
+//! its flat metric), then a cubic follow-through to rest — with every joint position,
+//! velocity and acceleration limit checked in closed form, and the paddle centre kept above
+//! the table top wherever it is over the table (sampled every [`TABLE_CHECK_STEP`]).
+//! Collisions between links, and of links with the table, are not modelled.
+//!
+//! The free parameters of the impact configuration (the roll about the paddle normal, the
+//! null space of q and q̇ on a redundant arm) are chosen by the IK's multi-start search and
+//! descent to minimise the stroke's Σ w_j ∫q̈_j² ([`arm_kinematics::solve_impact`]); the
+//! prismatic joints' weight is 1/ℓ² with ℓ = [`LENGTH_SCALE`], so that a metre of travel
+//! weighs as a radian.
+
+use std::sync::Arc;
+
+pub use arm_kinematics::{ArmError, ImpactSolution, JointState, JointStroke, JointVec, Robot};
+use arm_kinematics::{IkOptions, ImpactTarget, JacobianPoint, Pose};
+use ball_dynamics::table;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+use crate::Error;
+use crate::request::PaddleStart;
+use crate::stroke::PaddlePose;
+
+/// The length ℓ (m) that makes a prismatic joint's metres comparable with a revolute
+/// joint's radians in the stroke cost (weight 1/ℓ²): 1 m, so a metre of gantry travel costs
+/// as much as a radian of a revolute joint (both scales are a table-tennis stroke's own: a
+/// gantry moves the base by tenths of a metre, the wrist turns by tenths of a radian).
+pub const LENGTH_SCALE: f64 = 1.0;
+
+/// The sampling step of the table check along the joint motion, s. Forward kinematics has
+/// no closed-form extremum; at paddle speeds ≤ 10 m/s over a path of curvature radius
+/// r ≥ 0.1 m the sampled lowest height is at most v² h² / (8 r) ≈ 1.3e-4 m above the true one.
+pub const TABLE_CHECK_STEP: f64 = 1e-3;
+
+/// The arm the paddle is mounted on: a validated [`Robot`] (its chain from a URDF, the
+/// acceleration limits, the rest posture and the start state), shared without copying.
+///
+/// Two `Arm`s are equal when they hold the same loaded robot (the same `Arc`).
+#[derive(Debug, Clone)]
+pub struct Arm {
+    robot: Arc<Robot>,
+}
+
+impl PartialEq for Arm {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.robot, &other.robot)
+    }
+}
+
+impl Arm {
+    /// Wraps a validated robot.
+    pub fn new(robot: Robot) -> Self {
+        Self {
+            robot: Arc::new(robot),
+        }
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The paddle's state at t = 0: forward kinematics of the start state.
+    pub fn paddle_start(&self) -> Result<PaddleStart, Error> {
+        let s = self.robot.start();
+        let pose = paddle_pose(&self.robot, &s.q, &s.qd, &JointVec::zeros(s.q.len()), 0.0)?;
+        Ok(PaddleStart {
+            position: pose.position,
+            orientation: pose.orientation,
+            velocity: pose.velocity,
+            angular_velocity: pose.angular_velocity,
+        })
+    }
+}
+
+/// The joint-space plan of a stroke on an arm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointPlan {
+    /// The arm (shared with the request).
+    pub arm: Arm,
+    /// The chosen impact configuration: the state at t_i, the IK residuals (position m,
+    /// normal angle rad, velocity m/s), the manipulability and the stroke cost.
+    pub solution: ImpactSolution,
+    /// The checked stroke: cubics to the impact, follow-through to rest, margins.
+    pub stroke: JointStroke,
+    /// The paddle's angular velocity at the impact, body frame, rad/s (the joint
+    /// solution's: it moves the contact point's velocity when contact is off-centre).
+    pub paddle_angular_velocity: Vector3<f64>,
+    /// The lowest paddle-centre height over the table along the motion, m, and when, s
+    /// (`None` if the paddle is never over the table).
+    pub table_clearance: Option<(f64, f64)>,
+}
+
+impl JointPlan {
+    /// The commanded paddle at `t` (≥ 0): forward kinematics of the joint plan.
+    pub fn paddle_at(&self, t: f64) -> Result<PaddlePose, Error> {
+        let (q, qd, qdd) = self.stroke.sample(t);
+        paddle_pose(self.arm.robot(), &q, &qd, &qdd, t)
+    }
+
+    /// The URDF names of the moving joints, in chain order.
+    pub fn joint_names(&self) -> impl Iterator<Item = arm_kinematics::Name> + '_ {
+        self.arm.robot().chain().joints().iter().map(|j| j.name())
+    }
+}
+
+/// The paddle's orientation on the arm: the tip frame turned by the shortest rotation that
+/// takes its z axis to the paddle mount's normal (the paddle frame's z is its face normal;
+/// the roll about it does not enter the rebound).
+fn paddle_orientation(robot: &Robot, pose: &Pose) -> Rotation3<f64> {
+    let (_, n) = robot.chain().paddle_mount();
+    let n = n.normalize();
+    let mount = Rotation3::rotation_between(&Vector3::z(), &n).unwrap_or_else(|| {
+        // n = −z: a half turn about x.
+        Rotation3::from_axis_angle(&Vector3::x_axis(), core::f64::consts::PI)
+    });
+    let r: Matrix3<f64> = pose.tip.r * mount.matrix();
+    Rotation3::from_matrix_unchecked(r)
+}
+
+/// The paddle's state at joint state `(q, q̇, q̈)` by forward kinematics and the Jacobian at
+/// the paddle centre. The acceleration J q̈ + J̇ q̇ takes J̇ q̇ by a central difference of
+/// J(q ± h q̇) q̇ with h = 1e-6 s (error O(h²) relative); the angular acceleration likewise.
+fn paddle_pose(
+    robot: &Robot,
+    q: &JointVec,
+    qd: &JointVec,
+    qdd: &JointVec,
+    t: f64,
+) -> Result<PaddlePose, Error> {
+    let chain = robot.chain();
+    let pose = chain.fk(q.as_slice())?;
+    let orientation = paddle_orientation(robot, &pose);
+    let twist = |q: &JointVec, v: &JointVec| chain.paddle_twist(q.as_slice(), v.as_slice());
+    let (v, w) = twist(q, qd)?;
+    let (a_qdd, al_qdd) = twist(q, qdd)?;
+    let h = 1e-6;
+    let (mut qp, mut qm) = (*q, *q);
+    for i in 0..q.len() {
+        qp[i] += h * qd[i];
+        qm[i] -= h * qd[i];
+    }
+    let (vp, wp) = twist(&qp, qd)?;
+    let (vm, wm) = twist(&qm, qd)?;
+    let acc = a_qdd + (vp - vm) / (2.0 * h);
+    let alpha_world = al_qdd + (wp - wm) / (2.0 * h);
+    let rt = orientation.inverse();
+    // Body frame: ω_b = Rᵀ ω; d/dt(Rᵀ ω) = Rᵀ ω̇ (the ω × ω term vanishes).
+    Ok(PaddlePose {
+        t,
+        position: pose.paddle_position,
+        velocity: v,
+        acceleration: acc,
+        orientation,
+        angular_velocity: rt * w,
+        angular_acceleration: rt * alpha_world,
+    })
+}
+
+/// IK at the impact for the paddle state `(position, orientation's normal, velocity)` at
+/// `t_i`: from `guess` alone when given (a neighbouring candidate's solution), falling back
+/// to the multi-start search (previous solution, rest posture, 32 seeded starts) when that
+/// fails; the checked joint stroke comes with it.
+pub fn solve(
+    arm: &Arm,
+    position: &Vector3<f64>,
+    orientation: &Rotation3<f64>,
+    velocity: &Vector3<f64>,
+    t_i: f64,
+    guess: Option<&JointVec>,
+) -> Result<ImpactSolution, ArmError> {
+    let target = ImpactTarget {
+        position: *position,
+        normal: orientation * Vector3::z(),
+        velocity: *velocity,
+    };
+    let opts = IkOptions::default();
+    let robot = arm.robot();
+    if let Some(g) = guess
+        && let Ok(s) = robot.impact_near(&target, t_i, g, &opts)
+        && s.stroke.is_some()
+    {
+        return Ok(s);
+    }
+    robot.impact(&target, t_i, guess, &opts)
+}
+
+/// The joint plan from an impact solution: the table check along the motion and the
+/// paddle's body angular velocity at the impact.
+pub fn joint_plan(arm: &Arm, solution: &ImpactSolution) -> Result<JointPlan, Error> {
+    let robot = arm.robot();
+    // `Robot::impact` always returns the checked stroke (its cost is the stroke's).
+    let Some(stroke) = solution.stroke else {
+        return Err(Error::InvalidField {
+            field: "robot",
+            reason: "the impact solution carries no joint stroke".into(),
+        });
+    };
+    let end = stroke.end_time();
+    let count = (end / TABLE_CHECK_STEP).ceil() as usize;
+    let mut clearance: Option<(f64, f64)> = None;
+    for k in 0..=count {
+        let t = (k as f64 * TABLE_CHECK_STEP).min(end);
+        let (q, _, _) = stroke.sample(t);
+        let p = robot.chain().fk(q.as_slice())?.paddle_position;
+        if table::over_table(&p) {
+            let h = p.z - table::TOP_Z;
+            if clearance.is_none_or(|(c, _)| h < c) {
+                clearance = Some((h, t));
+            }
+        }
+    }
+    if let Some((h, t)) = clearance
+        && h < 0.0
+    {
+        return Err(Error::PaddleBelowTable { time: t, depth: -h });
+    }
+    let pose = robot.chain().fk(solution.state.q.as_slice())?;
+    let orientation = paddle_orientation(robot, &pose);
+    let jac = robot
+        .chain()
+        .jacobian(solution.state.q.as_slice(), JacobianPoint::Paddle)?;
+    let mut w = Vector3::zeros();
+    for (i, qd) in solution.state.qd.as_slice().iter().enumerate() {
+        w += Vector3::new(jac[(3, i)], jac[(4, i)], jac[(5, i)]) * *qd;
+    }
+    Ok(JointPlan {
+        arm: arm.clone(),
+        solution: *solution,
+        stroke,
+        paddle_angular_velocity: orientation.inverse() * w,
+        table_clearance: clearance,
+    })
+}
