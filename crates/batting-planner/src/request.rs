@@ -1,4 +1,4 @@
-//! The planner's request: what [`crate::plan`] is asked, in the planner's own types (SI
+//! The planner's request: what [`crate::plan()`] is asked, in the planner's own types (SI
 //! units, the paper's world frame, times on the request's clock).
 //!
 //! The file formats that produce a request (the scenario file) live above the planner; this
@@ -31,7 +31,8 @@ pub enum ContactModel {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
-pub enum Method {
+#[cfg_attr(feature = "schemars", schemars(rename = "Method"))]
+pub enum BackwardMethod {
     /// The paper's: least squares over the full aerodynamic model, eq. (8).
     #[default]
     #[cfg_attr(feature = "serde", serde(rename = "full"))]
@@ -147,7 +148,7 @@ pub struct PlanRequest {
     /// Contact model.
     pub contact: ContactModel,
     /// Backward method.
-    pub method: Method,
+    pub method: BackwardMethod,
     /// Parameters.
     pub params: PlannerParameters,
     /// How the impact is chosen: at [`PlanRequest::impact_time`] ([`ImpactSelection::Time`],
