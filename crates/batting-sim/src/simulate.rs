@@ -67,7 +67,8 @@ const SIM_MAX_STEP: f64 = 2e-3;
 const MAX_SIM_ARCS: usize = MAX_BOUNCES + 1;
 
 /// Simulates the stroke of `plan` against the ball of `req` (for a track, the fitted state
-/// at its last measurement is taken as the truth).
+/// at its last measurement is taken as the truth). On an arm ([`Plan::joints`]) the paddle
+/// follows the joint plan through forward kinematics.
 ///
 /// The incoming ball flies through its table bounces: its hybrid path (`ball-dynamics`)
 /// gives the bounces before the contact horizon, and each flight arc between them (from the
@@ -88,8 +89,11 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
         None
     };
     let bounces = path.as_ref().map_or(&[][..], |p| p.bounces());
-    simulate_motion(req, (t0, s0), bounces, &plan.impact, |t| {
-        plan.motion.eval(t)
+    // On an arm, the paddle is where the joint plan puts it (forward kinematics): what is
+    // simulated is what the arm does.
+    simulate_motion(req, (t0, s0), bounces, &plan.impact, |t| match &plan.joints {
+        Some(j) => j.paddle_at(t),
+        None => plan.motion.eval(t),
     })
 }
 

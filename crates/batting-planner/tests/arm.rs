@@ -1,0 +1,151 @@
+//! The stroke on an arm (the 2-axis gantry with a spherical wrist of `arm-kinematics`' test
+//! URDFs, placed as in `examples/arm-gantry.json`): the joint impact state reproduces the
+//! planned paddle impact state, and the joint motion starts at the start state, meets the
+//! impact state at t_i, ends at rest and stays within every limit.
+
+use std::path::PathBuf;
+
+use batting_format::Scenario;
+use batting_planner::arm::JointPlan;
+use batting_planner::{Error, PlanRequest, plan};
+use nalgebra::Vector3;
+
+fn examples() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn gantry_scenario() -> Scenario {
+    let text = std::fs::read_to_string(examples().join("arm-gantry.json")).unwrap();
+    Scenario::from_json(&text).unwrap()
+}
+
+fn request(s: &Scenario) -> Result<PlanRequest, Error> {
+    s.to_request_in(&examples())
+}
+
+/// The planned paddle impact state (the reset-map inverse's, before the arm) against the
+/// arm's at its impact configuration, by forward kinematics and the Jacobian.
+#[test]
+fn the_joint_impact_state_reproduces_the_planned_paddle_state() {
+    let req = request(&gantry_scenario()).unwrap();
+    let p = plan(&req).unwrap();
+    let j: &JointPlan = p.joints.as_ref().expect("a joint plan");
+    let chain = j.arm.robot().chain();
+    let q = j.solution.state.q;
+    let qd = j.solution.state.qd;
+    let pose = chain.fk(q.as_slice()).unwrap();
+    let (v, _) = chain.paddle_twist(q.as_slice(), qd.as_slice()).unwrap();
+    let m = &p.motion;
+    let n_planned = m.impact_orientation * Vector3::z();
+    let dp = (pose.paddle_position - m.impact_position).norm();
+    let dn = pose.paddle_normal.angle(&n_planned);
+    let dv = (v - m.impact_velocity).norm();
+    // The IK's acceptance: 1e-10 m and rad, 1e-10 × max(1, |v|) m/s.
+    assert!(dp <= 1e-9, "position off by {dp:e} m");
+    assert!(dn <= 1e-9, "normal off by {dn:e} rad");
+    assert!(dv <= 1e-9, "velocity off by {dv:e} m/s");
+    // The plan's paddle fields are the arm's.
+    assert!((p.paddle.position - pose.paddle_position).norm() < 1e-12);
+    assert!((p.paddle.orientation * Vector3::z() - pose.paddle_normal).norm() < 1e-12);
+    assert!((p.paddle.velocity - v).norm() < 1e-12);
+    // The reported residuals are these.
+    assert!(j.solution.position_residual <= 1e-9 && j.solution.velocity_residual <= 1e-9);
+}
+
+/// The motion from the start state to rest, sampled at 10 kHz: it starts at `start`,
+/// meets the impact state at t_i (continuous in q and q̇ across it), ends at rest, and no
+/// sample exceeds a position, velocity or acceleration limit.
+#[test]
+fn the_joint_motion_runs_from_start_through_the_impact_to_rest_within_every_limit() {
+    let req = request(&gantry_scenario()).unwrap();
+    let p = plan(&req).unwrap();
+    let j = p.joints.as_ref().unwrap();
+    let robot = j.arm.robot();
+    let chain = robot.chain();
+    let n = chain.dof();
+    let st = &j.stroke;
+    let t_i = p.impact.time;
+    assert_eq!(st.impact_time, t_i);
+
+    let (q0, qd0, _) = st.sample(0.0);
+    for k in 0..n {
+        assert!((q0[k] - robot.start().q[k]).abs() < 1e-12);
+        assert!((qd0[k] - robot.start().qd[k]).abs() < 1e-12);
+    }
+    let (qi, qdi, _) = st.sample(t_i);
+    let (qa, qda, _) = st.sample(t_i + 1e-12);
+    for k in 0..n {
+        assert!((qi[k] - j.solution.state.q[k]).abs() < 1e-12);
+        assert!((qdi[k] - j.solution.state.qd[k]).abs() < 1e-12);
+        assert!((qa[k] - qi[k]).abs() < 1e-9 && (qda[k] - qdi[k]).abs() < 1e-9);
+    }
+    let end = st.end_time();
+    assert!(end > t_i);
+    let (_, qde, qdde) = st.sample(end);
+    for k in 0..n {
+        assert!(qde[k].abs() < 1e-9, "joint {k} still moving at the end: {}", qde[k]);
+        assert!(qdde[k].abs() < 1e-6);
+    }
+
+    // Dense sampling: every limit holds (the closed-form checks' claim), with rounding
+    // slack 1e-9.
+    let steps = (end * 1e4).ceil() as usize;
+    let mut lowest_over_table = f64::INFINITY;
+    for s in 0..=steps {
+        let t = (s as f64 * 1e-4).min(end);
+        let (q, qd, qdd) = st.sample(t);
+        for (k, joint) in chain.joints().iter().enumerate() {
+            assert!(
+                q[k] >= joint.lower() - 1e-9 && q[k] <= joint.upper() + 1e-9,
+                "{} at {} outside [{}, {}] at t = {t}",
+                joint.name().as_str(),
+                q[k],
+                joint.lower(),
+                joint.upper()
+            );
+            assert!(qd[k].abs() <= joint.velocity_limit() + 1e-9);
+            assert!(qdd[k].abs() <= robot.acceleration_limits()[k] * (1.0 + 1e-9) + 1e-9);
+        }
+        let pp = chain.fk(q.as_slice()).unwrap().paddle_position;
+        if ball_dynamics::table::over_table(&pp) {
+            lowest_over_table = lowest_over_table.min(pp.z);
+        }
+    }
+    assert!(lowest_over_table >= 0.0);
+}
+
+/// Acceleration limits the stroke cannot meet: exit-1 kind, naming the joint and the limit.
+#[test]
+fn an_arm_that_cannot_execute_the_stroke_fails_naming_the_joint() {
+    let mut s = gantry_scenario();
+    let r = s.robot.as_mut().unwrap();
+    r.acceleration_limits = vec![20.0, 20.0, 5.0, 150.0, 150.0];
+    let req = request(&s).unwrap();
+    let e = plan(&req).unwrap_err();
+    assert!(matches!(e, Error::ArmInfeasible(_)), "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("infeasible plan on the arm"), "{msg}");
+}
+
+/// A target out of the arm's reach (the base far from the impact point).
+#[test]
+fn an_impact_out_of_reach_is_unreachable() {
+    let mut s = gantry_scenario();
+    let r = s.robot.as_mut().unwrap();
+    r.base_pose.as_mut().unwrap().position = [-1.5, 0.4, 0.0];
+    let req = request(&s).unwrap();
+    let e = plan(&req).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("unreachable"), "{msg}");
+}
+
+/// The start state is validated against the URDF's limits, naming the field and joint.
+#[test]
+fn a_start_outside_the_limits_is_bad_input() {
+    let mut s = gantry_scenario();
+    s.robot.as_mut().unwrap().start.as_mut().unwrap().q[1] = 2.0;
+    let e = request(&s).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, Error::InvalidField { field: "robot.start.q", .. }), "{msg}");
+    assert!(msg.contains("rail_z") && msg.contains("1.2"), "{msg}");
+}
