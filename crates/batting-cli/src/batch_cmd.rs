@@ -84,6 +84,11 @@ pub struct BatchArgs {
         default_value_t = 0.0
     )]
     pub spin_z: f64,
+    /// The arm the paddle is mounted on: a JSON file holding the scenario's `robot` object
+    /// (a relative `urdf` path is relative to this file's directory). Every ball is then
+    /// planned in joint space from the arm's start state.
+    #[arg(long, value_name = "FILE.json")]
+    pub robot: Option<PathBuf>,
     /// Also draw where the balls were struck and where the returns landed (top view of the
     /// table, coloured by outcome) as an SVG file.
     #[arg(long, value_name = "FILE.svg")]
@@ -194,6 +199,20 @@ fn config(a: &BatchArgs) -> Result<BatchConfig, Failure> {
         }
     }
     c.spin_after_yz = (a.spin_y, a.spin_z);
+    if let Some(path) = &a.robot {
+        let text = read_input(path)?;
+        let spec: batting_format::robot::RobotSpec = serde_json::from_str(&text)
+            .map_err(|e| Failure::usage(format!("--robot {}: {e}", path.display())))?;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let arm = spec
+            .load(dir)
+            .map_err(|e| Failure::usage(format!("--robot {}: {e}", path.display())))?;
+        c.paddle = arm.paddle_start().map_err(Failure::from)?;
+        c.robot = Some(arm);
+    }
     Ok(c)
 }
 

@@ -20,8 +20,7 @@ fn example() -> PathBuf {
 
 /// The example scenario with an absolute URDF path (for standard input).
 fn scenario() -> Value {
-    let mut s: Value =
-        serde_json::from_str(&std::fs::read_to_string(example()).unwrap()).unwrap();
+    let mut s: Value = serde_json::from_str(&std::fs::read_to_string(example()).unwrap()).unwrap();
     let urdf = repo().join("crates/arm-kinematics/tests/urdf/gantry_wrist.urdf");
     s["robot"]["urdf"] = json!(urdf.to_str().unwrap());
     s
@@ -54,7 +53,13 @@ fn plan_json_has_the_joint_plan_and_the_relative_urdf_path_is_the_scenario_files
     // 1 kHz from 0 to the first sample at rest.
     assert_eq!(t[0].as_f64().unwrap(), 0.0);
     assert!((t[1].as_f64().unwrap() - 1e-3).abs() < 1e-15);
-    let last_qd = j["qd"].as_array().unwrap().last().unwrap().as_array().unwrap();
+    let last_qd = j["qd"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .as_array()
+        .unwrap();
     assert!(last_qd.iter().all(|v| v.as_f64().unwrap() == 0.0));
     for key in [
         "cubics",
@@ -113,10 +118,7 @@ fn malformed_robot_objects_exit_2_naming_the_field() {
         &with(&|s| s["robot"]["acceleration_limits"][2] = json!(-1)),
         "robot.acceleration_limits",
     );
-    expect_bad(
-        &with(&|s| s["robot"]["rest"][1] = json!(5.0)),
-        "robot.rest",
-    );
+    expect_bad(&with(&|s| s["robot"]["rest"][1] = json!(5.0)), "robot.rest");
     expect_bad(
         &with(&|s| s["robot"]["start"]["q"] = json!([0, 0.3])),
         "robot.start.q",
@@ -126,7 +128,9 @@ fn malformed_robot_objects_exit_2_naming_the_field() {
         "robot.start.qd",
     );
     expect_bad(
-        &with(&|s| s["robot"]["base_pose"]["orientation"] = json!([[1, 0, 0], [0, 2, 0], [0, 0, 1]])),
+        &with(&|s| {
+            s["robot"]["base_pose"]["orientation"] = json!([[1, 0, 0], [0, 2, 0], [0, 0, 1]])
+        }),
         "robot.base_pose.orientation",
     );
     expect_bad(
@@ -145,8 +149,16 @@ fn a_stroke_the_arm_cannot_execute_exits_1_naming_the_joint() {
     s["robot"]["acceleration_limits"] = json!([20, 20, 5, 150, 150]);
     let r = batting(&["plan", "-"], Some(&s.to_string()));
     assert_eq!(r.code, 1, "{}", r.stderr);
-    assert!(r.stderr.contains("infeasible plan on the arm"), "{}", r.stderr);
-    assert!(r.stderr.contains("joint ") || r.stderr.contains("unreachable"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("infeasible plan on the arm"),
+        "{}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains("joint ") || r.stderr.contains("unreachable"),
+        "{}",
+        r.stderr
+    );
 }
 
 /// The closed loop with the arm: the simulated paddle follows the joint plan through
@@ -160,4 +172,50 @@ fn the_closed_loop_on_the_arm_lands_on_the_target() {
     let d: Value = serde_json::from_str(&r.stdout).unwrap();
     let e = d["landing_position_error"].as_f64().unwrap();
     assert!(e < 1e-6, "landing error {e} m\n{}", r.stdout);
+}
+
+/// `batch --robot FILE`: the workspace selection with the arm returns the serve (chosen on
+/// the joint-space cost among the times the arm can strike at, simulated through forward
+/// kinematics), and a ball the arm cannot strike is unreturnable with a typed arm reason.
+#[test]
+fn batch_with_a_robot_selects_the_impact_the_arm_can_strike() {
+    let balls = r#"[
+      {"id": "serve", "position": [2.5, 0.7, 0.3], "velocity": [-5.0, 0.2, -1.0], "spin": [0.0, -30.0, 10.0]},
+      {"id": "wide", "position": [2.5, 1.5, 0.3], "velocity": [-5.0, 0.0, -1.0], "spin": [0.0, -30.0, 10.0]}
+    ]"#;
+    let robot = repo().join("examples/arm-gantry-robot.json");
+    let r = batting(
+        &[
+            "batch",
+            "-",
+            "--workspace=-0.4,-0.2,0.1,0.4,1.725,0.8",
+            "--robot",
+            robot.to_str().unwrap(),
+            "--json",
+            "--no-timing",
+        ],
+        Some(balls),
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let l: Vec<Value> = r
+        .stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(l[0]["outcome"], "returned", "{}", r.stdout);
+    assert!(l[0]["landing_error_m"].as_f64().unwrap() < 1e-6);
+    assert_eq!(l[1]["outcome"], "unreturnable", "{}", r.stdout);
+    let why = l[1]["reason"].as_str().unwrap();
+    assert!(
+        why.contains("the arm cannot strike it") && why.contains("unreachable"),
+        "{why}"
+    );
+    // A malformed robot file is bad input naming it.
+    let bad = common::temp_file("arm-bad-robot", "json", r#"{"urdf": "x.urdf"}"#);
+    let r = batting(
+        &["batch", "-", "--impact-plane", "-0.2", "--robot", &bad],
+        Some(balls),
+    );
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--robot"), "{}", r.stderr);
 }

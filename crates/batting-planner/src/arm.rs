@@ -36,6 +36,20 @@ pub const LENGTH_SCALE: f64 = 1.0;
 /// r ≥ 0.1 m the sampled lowest height is at most v² h² / (8 r) ≈ 1.3e-4 m above the true one.
 pub const TABLE_CHECK_STEP: f64 = 1e-3;
 
+/// A stable code for an arm failure (for counting and machine output): `arm_unreachable`,
+/// `arm_singular`, `arm_joint_limit`, `arm_velocity_limit`, `arm_acceleration_limit`, or
+/// `arm_other`.
+pub fn failure_code(e: &ArmError) -> &'static str {
+    match e {
+        ArmError::Unreachable { .. } => "arm_unreachable",
+        ArmError::Singular { .. } => "arm_singular",
+        ArmError::JointLimit { .. } => "arm_joint_limit",
+        ArmError::VelocityLimit { .. } => "arm_velocity_limit",
+        ArmError::AccelerationLimit { .. } => "arm_acceleration_limit",
+        _ => "arm_other",
+    }
+}
+
 /// The arm the paddle is mounted on: a validated [`Robot`] (its chain from a URDF, the
 /// acceleration limits, the rest posture and the start state), shared without copying.
 ///

@@ -105,17 +105,7 @@ impl UnreturnableReason {
             Self::NotReached { .. } => "not_reached",
             Self::NotInWorkspace => "not_in_workspace",
             Self::TooEarly { .. } => "too_early",
-            Self::ArmCannotStrike { reason, .. } => {
-                use arm_kinematics::ArmError as A;
-                match reason {
-                    A::Unreachable { .. } => "arm_unreachable",
-                    A::Singular { .. } => "arm_singular",
-                    A::JointLimit { .. } => "arm_joint_limit",
-                    A::VelocityLimit { .. } => "arm_velocity_limit",
-                    A::AccelerationLimit { .. } => "arm_acceleration_limit",
-                    _ => "arm_other",
-                }
-            }
+            Self::ArmCannotStrike { reason, .. } => crate::arm::failure_code(reason),
         }
     }
 }

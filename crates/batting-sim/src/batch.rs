@@ -262,7 +262,8 @@ pub enum BallOutcome {
     Returned,
     /// The ball cannot be struck under the impact selection's rules ([`Error::Unreturnable`]).
     Unreturnable,
-    /// The plan exceeds a paddle limit ([`Error::Infeasible`]).
+    /// The plan exceeds a paddle limit ([`Error::Infeasible`]), or the arm cannot execute
+    /// it ([`Error::ArmInfeasible`], [`Error::PaddleBelowTable`]).
     Infeasible,
     /// Anything else: a layer failed (e.g. unreachable spin, early contact), or the
     /// simulated stroke missed or failed.
@@ -339,6 +340,16 @@ pub fn run_ball(config: &BatchConfig, record: &BallRecord) -> BallResult {
                 Error::Infeasible { quantity, .. } => {
                     (BallOutcome::Infeasible, quantity.key(), e.to_string())
                 }
+                Error::ArmInfeasible(a) => (
+                    BallOutcome::Infeasible,
+                    batting_planner::arm::failure_code(a),
+                    e.to_string(),
+                ),
+                Error::PaddleBelowTable { .. } => (
+                    BallOutcome::Infeasible,
+                    "arm_paddle_below_table",
+                    e.to_string(),
+                ),
                 other => (BallOutcome::Failed, failure_code(other), e.to_string()),
             };
             return result(outcome, Some(why), Some(code), None, None);
