@@ -83,7 +83,11 @@ fn the_joint_motion_runs_from_start_through_the_impact_to_rest_within_every_limi
     assert!(end > t_i);
     let (_, qde, qdde) = st.sample(end);
     for k in 0..n {
-        assert!(qde[k].abs() < 1e-9, "joint {k} still moving at the end: {}", qde[k]);
+        assert!(
+            qde[k].abs() < 1e-9,
+            "joint {k} still moving at the end: {}",
+            qde[k]
+        );
         assert!(qdde[k].abs() < 1e-6);
     }
 
@@ -146,6 +150,15 @@ fn a_start_outside_the_limits_is_bad_input() {
     s.robot.as_mut().unwrap().start.as_mut().unwrap().q[1] = 2.0;
     let e = request(&s).unwrap_err();
     let msg = e.to_string();
-    assert!(matches!(e, Error::InvalidField { field: "robot.start.q", .. }), "{msg}");
+    assert!(
+        matches!(
+            e,
+            Error::InvalidField {
+                field: "robot.start.q",
+                ..
+            }
+        ),
+        "{msg}"
+    );
     assert!(msg.contains("rail_z") && msg.contains("1.2"), "{msg}");
 }

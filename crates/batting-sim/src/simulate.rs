@@ -91,9 +91,11 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
     let bounces = path.as_ref().map_or(&[][..], |p| p.bounces());
     // On an arm, the paddle is where the joint plan puts it (forward kinematics): what is
     // simulated is what the arm does.
-    simulate_motion(req, (t0, s0), bounces, &plan.impact, |t| match &plan.joints {
-        Some(j) => j.paddle_at(t),
-        None => plan.motion.eval(t),
+    simulate_motion(req, (t0, s0), bounces, &plan.impact, |t| {
+        match &plan.joints {
+            Some(j) => j.paddle_at(t),
+            None => plan.motion.eval(t),
+        }
     })
 }
 
