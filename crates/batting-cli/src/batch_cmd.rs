@@ -210,7 +210,7 @@ fn config(a: &BatchArgs) -> Result<BatchConfig, Failure> {
         let arm = spec
             .load(dir)
             .map_err(|e| Failure::usage(format!("--robot {}: {e}", path.display())))?;
-        c.paddle = arm.paddle_start().map_err(Failure::from)?;
+        c.paddle = arm.paddle_start().map_err(Failure::from)?.into();
         c.robot = Some(arm);
     }
     Ok(c)

@@ -431,7 +431,7 @@ impl Scenario {
                         .into(),
                 });
             }
-            (None, Some(arm)) => arm.paddle_start()?,
+            (None, Some(arm)) => arm.paddle_start()?.into(),
             (None, None) => PaddleStart::paper(),
             (Some(p), None) => PaddleStart {
                 position: bounded3(&p.position, "paddle.position", MAX_DISTANCE, "m")?,

@@ -22,7 +22,6 @@ use ball_dynamics::table;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::Error;
-use crate::request::PaddleStart;
 use crate::stroke::PaddlePose;
 
 /// The length ℓ (m) that makes a prismatic joint's metres comparable with a revolute
@@ -36,19 +35,7 @@ pub const LENGTH_SCALE: f64 = 1.0;
 /// r ≥ 0.1 m the sampled lowest height is at most v² h² / (8 r) ≈ 1.3e-4 m above the true one.
 pub const TABLE_CHECK_STEP: f64 = 1e-3;
 
-/// A stable code for an arm failure (for counting and machine output): `arm_unreachable`,
-/// `arm_singular`, `arm_joint_limit`, `arm_velocity_limit`, `arm_acceleration_limit`, or
-/// `arm_other`.
-pub fn failure_code(e: &ArmError) -> &'static str {
-    match e {
-        ArmError::Unreachable { .. } => "arm_unreachable",
-        ArmError::Singular { .. } => "arm_singular",
-        ArmError::JointLimit { .. } => "arm_joint_limit",
-        ArmError::VelocityLimit { .. } => "arm_velocity_limit",
-        ArmError::AccelerationLimit { .. } => "arm_acceleration_limit",
-        _ => "arm_other",
-    }
-}
+pub use crate::outcome::arm_failure_code as failure_code;
 
 /// The arm the paddle is mounted on: a validated [`Robot`] (its chain from a URDF, the
 /// acceleration limits, the rest posture and the start state), shared without copying.
@@ -78,16 +65,11 @@ impl Arm {
         &self.robot
     }
 
-    /// The paddle's state at t = 0: forward kinematics of the start state.
-    pub fn paddle_start(&self) -> Result<PaddleStart, Error> {
+    /// The paddle's state at t = 0: forward kinematics of the start state (the request's
+    /// `paddle` is its position, orientation, velocity and body angular velocity).
+    pub fn paddle_start(&self) -> Result<PaddlePose, Error> {
         let s = self.robot.start();
-        let pose = paddle_pose(&self.robot, &s.q, &s.qd, &JointVec::zeros(s.q.len()), 0.0)?;
-        Ok(PaddleStart {
-            position: pose.position,
-            orientation: pose.orientation,
-            velocity: pose.velocity,
-            angular_velocity: pose.angular_velocity,
-        })
+        paddle_pose(&self.robot, &s.q, &s.qd, &JointVec::zeros(s.q.len()), 0.0)
     }
 }
 

@@ -105,7 +105,7 @@ impl UnreturnableReason {
             Self::NotReached { .. } => "not_reached",
             Self::NotInWorkspace => "not_in_workspace",
             Self::TooEarly { .. } => "too_early",
-            Self::ArmCannotStrike { reason, .. } => crate::arm::failure_code(reason),
+            Self::ArmCannotStrike { reason, .. } => arm_failure_code(reason),
         }
     }
 }
@@ -215,5 +215,19 @@ impl fmt::Display for LimitedQuantity {
             Self::Acceleration => "acceleration",
             Self::AngularSpeed => "angular speed",
         })
+    }
+}
+
+/// A stable code for an arm failure (for counting and machine output): `arm_unreachable`,
+/// `arm_singular`, `arm_joint_limit`, `arm_velocity_limit`, `arm_acceleration_limit`, or
+/// `arm_other`.
+pub fn arm_failure_code(e: &arm_kinematics::ArmError) -> &'static str {
+    match e {
+        arm_kinematics::ArmError::Unreachable { .. } => "arm_unreachable",
+        arm_kinematics::ArmError::Singular { .. } => "arm_singular",
+        arm_kinematics::ArmError::JointLimit { .. } => "arm_joint_limit",
+        arm_kinematics::ArmError::VelocityLimit { .. } => "arm_velocity_limit",
+        arm_kinematics::ArmError::AccelerationLimit { .. } => "arm_acceleration_limit",
+        _ => "arm_other",
     }
 }

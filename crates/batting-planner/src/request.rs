@@ -115,6 +115,17 @@ pub struct PaddleStart {
     pub angular_velocity: Vector3<f64>,
 }
 
+impl From<crate::stroke::PaddlePose> for PaddleStart {
+    fn from(p: crate::stroke::PaddlePose) -> Self {
+        Self {
+            position: p.position,
+            orientation: p.orientation,
+            velocity: p.velocity,
+            angular_velocity: p.angular_velocity,
+        }
+    }
+}
+
 impl PaddleStart {
     /// The paper's start (Sec. 6.3): at the origin, R_Y(π/2) R_X(0), at rest.
     pub fn paper() -> Self {
