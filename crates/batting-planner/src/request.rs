@@ -7,6 +7,7 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::Error;
+use crate::arm::Arm;
 pub use crate::impact::Objective;
 use crate::impact::{ImpactSelection, PaddleLimits};
 use crate::params::PlannerParameters;
@@ -114,6 +115,17 @@ pub struct PaddleStart {
     pub angular_velocity: Vector3<f64>,
 }
 
+impl From<crate::stroke::PaddlePose> for PaddleStart {
+    fn from(p: crate::stroke::PaddlePose) -> Self {
+        Self {
+            position: p.position,
+            orientation: p.orientation,
+            velocity: p.velocity,
+            angular_velocity: p.angular_velocity,
+        }
+    }
+}
+
 impl PaddleStart {
     /// The paper's start (Sec. 6.3): at the origin, R_Y(π/2) R_X(0), at rest.
     pub fn paper() -> Self {
@@ -156,4 +168,8 @@ pub struct PlanRequest {
     pub impact: ImpactSelection,
     /// Limits of the paddle's motion (default: none).
     pub limits: PaddleLimits,
+    /// The arm the paddle is mounted on (default: none, a free-flying paddle). With an arm
+    /// the stroke is planned in joint space ([`crate::arm`]) and `paddle` must be the
+    /// forward kinematics of the arm's start state ([`Arm::paddle_start`]).
+    pub robot: Option<Arm>,
 }
