@@ -11,16 +11,16 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 pub use ball_dynamics::BallState;
-pub use batting_sim::batch::{BallResult, BatchConfig, Frame};
-pub use batting_sim::robustness::{Sigmas, StudyReport, TrialOutcome};
 pub use batting_format::Scenario;
 pub use batting_planner::{Error, Plan, PlanRequest};
+pub use batting_sim::batch::{BallResult, BatchConfig, Frame};
+pub use batting_sim::robustness::{Sigmas, StudyReport, TrialOutcome};
 
 use batting_format::output::{OutputOptions, PlanOutput};
-use batting_sim::output::SimulationOutput;
 use batting_format::overrides::ParameterOverrides;
-use batting_sim::robustness::{self, StudyConfig};
 use batting_planner::request::{BackwardMethod as Method, ContactModel};
+use batting_sim::output::SimulationOutput;
+use batting_sim::robustness::{self, StudyConfig};
 
 /// Default rate of the commanded samples, Hz (the CLI's `--rate` default).
 pub const DEFAULT_COMMAND_RATE_HZ: f64 = batting_format::output::DEFAULT_COMMAND_RATE_HZ;
@@ -325,8 +325,16 @@ pub struct PlanState {
     ball_start: [[f64; 3]; 3],
 }
 
-/// The state of a plan (for pickling).
-pub fn plan_state(p: &Plan) -> PlanState {
+/// The state of a plan (for pickling); a plan on a robot arm has none.
+pub fn plan_state(p: &Plan) -> Result<PlanState, String> {
+    if p.joints.is_some() {
+        return Err("a plan on a robot arm cannot be pickled: its joint plan refers to the loaded robot (plan it again from the scenario instead)".into());
+    }
+    Ok(plan_state_free(p))
+}
+
+/// [`plan_state`] of a plan without a joint plan.
+fn plan_state_free(p: &Plan) -> PlanState {
     let s = summary(p);
     let m = &p.motion;
     let c = &p.checks;
@@ -399,6 +407,7 @@ pub fn plan_from_state(s: &PlanState) -> Plan {
             trajectory: s.timing_us[3],
             total: s.timing_us[4],
         },
+        joints: None,
         ball_start: (
             s.ball_start_time,
             BallState::new(
@@ -554,10 +563,7 @@ pub fn aero_is_bad_input(e: &aero_solve::Error) -> bool {
 // ---------------------------------------------------------------- batch
 
 /// Parses ball records (a JSON array in `frame`'s format) with the CLI's parser.
-pub fn parse_balls(
-    text: &str,
-    frame: Frame,
-) -> Result<Vec<batting_sim::batch::BallRecord>, Error> {
+pub fn parse_balls(text: &str, frame: Frame) -> Result<Vec<batting_sim::batch::BallRecord>, Error> {
     batting_sim::batch::parse_balls(text, frame)
 }
 

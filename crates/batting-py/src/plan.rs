@@ -465,8 +465,8 @@ impl PyPlan {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let state = serde_json::to_value(api::plan_state(&self.plan))
-            .map_err(|e| errors::internal(py, e.to_string()))?;
+        let state = api::plan_state(&self.plan).map_err(|m| errors::bad_input(py, m))?;
+        let state = serde_json::to_value(state).map_err(|e| errors::internal(py, e.to_string()))?;
         let f = py.import("batting")?.getattr("_restore_plan")?;
         PyTuple::new(
             py,
@@ -634,8 +634,8 @@ impl PyTrajectory {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        let state = serde_json::to_value(api::plan_state(&self.plan))
-            .map_err(|e| errors::internal(py, e.to_string()))?;
+        let state = api::plan_state(&self.plan).map_err(|m| errors::bad_input(py, m))?;
+        let state = serde_json::to_value(state).map_err(|e| errors::internal(py, e.to_string()))?;
         let f = py.import("batting")?.getattr("_restore_trajectory")?;
         PyTuple::new(
             py,
