@@ -89,11 +89,13 @@ pub struct FitOptions {
     pub position_sigma: f64,
     /// The spin.
     pub spin: Spin,
-    /// Huber threshold ([`HUBER_K`]); `f64::INFINITY` for plain least squares.
+    /// Huber threshold (e.g. [`HUBER_K`]); default `f64::INFINITY`, plain least squares
+    /// with gating: on the recorded flights Huber's reweighting took 3-10 times the
+    /// iterations for the same rejections.
     pub huber_k: f64,
     /// Gate ([`GATE_K`]); `f64::INFINITY` disables gating.
     pub gate_k: f64,
-    /// Iteration cap (flights with sensitivities). Default 30.
+    /// Iteration cap per gating round (flights with sensitivities). Default 100.
     pub max_iterations: usize,
     /// The flights' integrator: rtol 1e-8, atol 1e-10 (positions good to ≈ 1e-8 m over a
     /// second, five orders below a camera's noise).
@@ -109,9 +111,9 @@ impl FitOptions {
         Self {
             position_sigma,
             spin,
-            huber_k: HUBER_K,
+            huber_k: f64::INFINITY,
             gate_k: GATE_K,
-            max_iterations: 30,
+            max_iterations: 100,
             integrator: Options {
                 rtol: 1e-8,
                 atol: 1e-10,
@@ -425,6 +427,15 @@ pub(crate) fn check_length(track: &[Observation], spin_free: bool, used: usize) 
 /// [`MIN_SPIN_POINTS`] measurements over [`MIN_SPIN_SPAN`] for the spin, 2 for the state —,
 /// [`Error::InvalidInput`], [`Error::Ball`]); [`Error::NotConverged`]; a flight's failure.
 pub fn fit(model: &Model, track: &[Observation], opts: &FitOptions) -> Result<Fit, Error> {
+    fit_impl(model, track, opts, false)
+}
+
+pub(crate) fn fit_impl(
+    model: &Model,
+    track: &[Observation],
+    opts: &FitOptions,
+    accept_unconverged: bool,
+) -> Result<Fit, Error> {
     model.validate()?;
     opts.validate()?;
     validate_track(track)?;
@@ -449,7 +460,7 @@ pub fn fit(model: &Model, track: &[Observation], opts: &FitOptions) -> Result<Fi
         if let Spin::Known(w) = opts.spin {
             x0.fixed_rows_mut::<3>(6).copy_from(&w);
         }
-        if let Ok(f) = fit_from(model, track, times, opts, x0) {
+        if let Ok(f) = fit_from_inner(model, track, times, opts, x0, accept_unconverged) {
             return Ok(f);
         }
     }
@@ -459,27 +470,30 @@ pub fn fit(model: &Model, track: &[Observation], opts: &FitOptions) -> Result<Fi
     } else {
         polynomial_start(track, model.params.g)?
     };
-    fit_from(model, track, times, opts, start(x6))
+    fit_from_inner(model, track, times, opts, start(x6), accept_unconverged)
 }
 
-pub(crate) fn fit_from(
+/// The iteration from `x0`; with `accept_unconverged`, the best point at the iteration cap is
+/// returned (identification's inner fits, which the outer iteration refines again).
+pub(crate) fn fit_from_inner(
     model: &Model,
     track: &[Observation],
     times: &[f64],
     opts: &FitOptions,
     x0: SVector<f64, 9>,
+    accept_unconverged: bool,
 ) -> Result<Fit, Error> {
     let spin_free = matches!(opts.spin, Spin::Estimate(_));
     let mut norms = [0.0; MAX_TRACK_LEN];
     let mut rejected = IndexSet::new();
     let mut x = x0;
     let mut iterations = 0;
-    for _round in 0..=MAX_GATE_ROUNDS {
+    for round in 0..=MAX_GATE_ROUNDS {
         let mut n = normal_equations::<NX, DIM_X>(model, track, times, &x, opts, &rejected, &mut norms)?;
-        iterations += 1;
+        let mut round_iterations = 1;
         let mut lambda = 1e-3;
         let mut converged = false;
-        while iterations < opts.max_iterations {
+        while round_iterations < opts.max_iterations {
             let (h, g) = masked(&n.h, &n.g, spin_free);
             let mut hd = h;
             for i in 0..9 {
@@ -494,15 +508,18 @@ pub(crate) fn fit_from(
             };
             let step = -chol.solve(&g);
             let trial = x + step;
-            iterations += 1;
+            round_iterations += 1;
             match normal_equations::<NX, DIM_X>(model, track, times, &trial, opts, &rejected, &mut norms) {
                 Ok(nt) if nt.cost <= n.cost => {
                     let gain = n.cost - nt.cost;
                     x = trial;
                     n = nt;
                     lambda = (lambda / 5.0).max(1e-9);
-                    let small_step = step.dot(&(h * step)) < 1e-10 * (1.0 + n.cost);
-                    if gain <= 1e-10 * (1.0 + n.cost) || small_step {
+                    // Converged when the step is a thousandth of a standard deviation
+                    // (δᵀHδ < 1e-6) or the cost falls by less than 1e-4 (in χ² units:
+                    // far below any statistical meaning, above the flights' noise).
+                    let small_step = step.dot(&(h * step)) < 1e-6;
+                    if gain <= 1e-4 || small_step {
                         converged = true;
                         break;
                     }
@@ -517,7 +534,8 @@ pub(crate) fn fit_from(
                 }
             }
         }
-        if !converged {
+        iterations += round_iterations;
+        if !converged && !accept_unconverged {
             let used = track.len() - rejected.len();
             return Err(Error::NotConverged {
                 iterations,
@@ -527,21 +545,50 @@ pub(crate) fn fit_from(
         // Gate at the converged point; refit if it rejected something new. The norms
         // hold the last evaluated point's; re-evaluate at x to have them at the optimum.
         let n = normal_equations::<NX, DIM_X>(model, track, times, &x, opts, &rejected, &mut norms)?;
+        let gate = opts.gate_k * robust_scale(&norms[..track.len()], &rejected);
         let mut changed = false;
         for i in 0..track.len() {
-            if !rejected.contains(i) && norms[i] > opts.gate_k {
+            if !rejected.contains(i) && norms[i] > gate {
                 rejected.insert(i);
                 changed = true;
             }
         }
         let used = track.len() - rejected.len();
-        if !changed || _round == MAX_GATE_ROUNDS {
+        if !changed || round == MAX_GATE_ROUNDS {
             check_length(track, spin_free, used)?;
             return finish(track, opts, x, &n, rejected, iterations, spin_free);
         }
         check_length(track, spin_free, used)?;
     }
     unreachable!("the gating loop returns in its last round")
+}
+
+/// The residuals' scale in units of σ: 1, or more where the model does not fit the data
+/// to the stated noise (a recording whose flight departs from the model everywhere). The
+/// median whitened norm of the accepted measurements over the median of the χ₃
+/// distribution (1.538), never below 1; a gate at `k_G` times it rejects outliers
+/// against the fit's own spread, not most of a track. Selection by counting in a fixed
+/// histogram of 0.01-wide bins up to 100 (no sort, no allocation).
+fn robust_scale(norms: &[f64], rejected: &IndexSet) -> f64 {
+    const BINS: usize = 10_000;
+    let mut counts = [0u16; 1 + BINS];
+    let mut total = 0usize;
+    for (i, &u) in norms.iter().enumerate() {
+        if !rejected.contains(i) {
+            let b = ((u / 0.01) as usize).min(BINS);
+            counts[b] += 1;
+            total += 1;
+        }
+    }
+    let mut seen = 0usize;
+    for (b, &c) in counts.iter().enumerate() {
+        seen += c as usize;
+        if 2 * seen >= total {
+            let median = (b as f64 + 0.5) * 0.01;
+            return (median / 1.538).max(1.0);
+        }
+    }
+    1.0
 }
 
 fn finish(

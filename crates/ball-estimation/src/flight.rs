@@ -315,3 +315,60 @@ pub(crate) fn identity_start<const K: usize>(z: &SVector<f64, 9>) -> Point<K> {
     }
     Point { z: *z, s }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{DIM_K, NK, NP};
+    use ball_dynamics::Parameters;
+
+    /// The hybrid flight's sensitivity (state and parameters, through a sliding and a
+    /// rolling bounce) against central differences of the flight itself.
+    #[test]
+    fn sensitivity_matches_central_differences() {
+        let opts = Options {
+            rtol: 1e-12,
+            atol: 1e-14,
+            ..Options::default()
+        };
+        for spin in [Vector3::new(5.0, 60.0, 20.0), Vector3::new(-20.0, -150.0, 30.0)] {
+            let model = Model::new(Parameters::serra2016(), 0.1);
+            let x = SVector::<f64, 9>::from([2.6, 0.75, 0.55, -5.5, 0.1, 0.3, spin.x, spin.y, spin.z]);
+            let times = [0.0, 0.1, 0.2, 0.35, 0.5];
+            let run = |model: &Model, x: &SVector<f64, 9>| {
+                let mut out = [SVector::<f64, 3>::zeros(); 5];
+                let mut sens = [SMatrix::<f64, 3, NK>::zeros(); 5];
+                let f = fly::<NK, DIM_K>(model, 0.0, identity_start::<NK>(x), &times, End { t_end: 0.5, plane_x: None }, &opts, |i, p| {
+                    out[i] = p.z.fixed_rows::<3>(0).into_owned();
+                    sens[i] = p.s.fixed_rows::<3>(0).into_owned();
+                })
+                .unwrap();
+                (out, sens, f.bounces)
+            };
+            let (_, sens, bounces) = run(&model, &x);
+            assert_eq!(bounces.len(), 1, "one bounce");
+            let theta = model.parameter_vector();
+            for j in 0..NK {
+                let h = if j < 9 { 1e-6 * x[j].abs().max(1.0) } else { 1e-6 * theta[j - 9].abs().max(0.1) };
+                let shifted = |sgn: f64| {
+                    if j < 9 {
+                        let mut xs = x;
+                        xs[j] += sgn * h;
+                        run(&model, &xs).0
+                    } else {
+                        let mut th: SVector<f64, NP> = theta;
+                        th[j - 9] += sgn * h;
+                        run(&model.with_parameter_vector(&th), &x).0
+                    }
+                };
+                let (plus, minus) = (shifted(1.0), shifted(-1.0));
+                for i in 0..5 {
+                    let fd = (plus[i] - minus[i]) / (2.0 * h);
+                    let an = sens[i].column(j);
+                    let err = (fd - an).amax();
+                    assert!(err <= 1e-5 * (1.0 + an.amax()), "column {j} time {i}: fd {fd:?} analytic {an:?} ({:?})", bounces.first().map(|b| b.regime));
+                }
+            }
+        }
+    }
+}

@@ -22,7 +22,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::Error;
-use crate::fit::{Fit, FitOptions, Spin, fit};
+use crate::fit::{Fit, FitOptions, Spin, fit_impl};
 use crate::model::{DIM_K, Model, NK, NP, NX, PARAMETER_NAMES};
 use crate::track::{MAX_TRACK_LEN, Observation};
 
@@ -118,7 +118,7 @@ fn evaluate(
     for (i, track) in tracks.iter().enumerate() {
         let mut fo = opts.fit;
         fo.initial_guess = previous.map(|p| p[i].x);
-        let f = fit(model, track, &fo).map_err(|e| Error::InTrack {
+        let f = fit_impl(model, track, &fo, true).map_err(|e| Error::InTrack {
             index: i,
             error: Box::new(e),
         })?;
