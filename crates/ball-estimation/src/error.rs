@@ -106,3 +106,26 @@ pub enum Error {
     #[error("flight integration failed: {0}")]
     Integration(#[from] rk45::Error),
 }
+
+impl Error {
+    /// Whether the input was at fault (a caller's exit status 2), rather than the data
+    /// failing to give an answer (a solver's failure).
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            Error::EmptyTrack
+            | Error::TooLong { .. }
+            | Error::Unsorted { .. }
+            | Error::Duplicate { .. }
+            | Error::NonFinite { .. }
+            | Error::TooShort { .. }
+            | Error::InvalidInput { .. } => true,
+            Error::InTrack { error, .. } => error.is_bad_input(),
+            Error::Ball(e) => matches!(
+                e,
+                ball_dynamics::Error::InvalidParameter { .. } | ball_dynamics::Error::NonFinite { .. }
+            ),
+            _ => false,
+        }
+    }
+}
+

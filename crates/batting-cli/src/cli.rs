@@ -71,6 +71,12 @@ and output excluded). Build with --release for meaningful times."
     /// optionally drag, lift and restitution), plan from it, simulate the true ball, and
     /// report the landing-error distribution for methods full and liu with both contact models.
     Robustness(crate::robustness_cmd::RobustnessArgs),
+    /// Fit a recorded track (state and spin, through table bounces, outliers rejected) and
+    /// predict the ball at a time or a plane, with its uncertainty.
+    Predict(crate::predict_cmd::PredictArgs),
+    /// Identify the flight and table-bounce parameters from a file of recorded tracks
+    /// (cross-validated), and write a parameters file for a scenario's "parameters".
+    Identify(crate::identify_cmd::IdentifyArgs),
 }
 
 /// Options every subcommand takes.

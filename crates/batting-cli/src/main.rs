@@ -14,8 +14,10 @@ mod alloc;
 mod batch_cmd;
 mod bench;
 mod cli;
+mod identify_cmd;
 mod input;
 mod plot_cmd;
+mod predict_cmd;
 mod robustness_cmd;
 mod schema;
 mod text;
@@ -115,6 +117,8 @@ fn run(cli: Cli) -> Result<String, Failure> {
         Command::Plot(a) => plot_cmd::run(&a.file, &a.out),
         Command::Batch(a) => batch_cmd::run(&a),
         Command::Robustness(a) => robustness_cmd::run(&a),
+        Command::Predict(a) => predict_cmd::run(&a),
+        Command::Identify(a) => identify_cmd::run(&a),
         Command::Schema(a) => {
             if a.common.json {
                 render(true, &schema::schema(a.which), |_| String::new())
@@ -183,7 +187,7 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => fail(&Failure::usage(
-                    "a subcommand is required: plan, simulate, bench, schema, plot, batch or robustness (see `batting --help`)",
+                    "a subcommand is required: plan, simulate, bench, schema, plot, batch, robustness, predict or identify (see `batting --help`)",
                 )),
                 _ => {
                     // clap's message spans lines (the missing arguments, a tip, the usage):
