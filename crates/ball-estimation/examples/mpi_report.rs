@@ -30,7 +30,12 @@ fn load(path: &str) -> Vec<(String, Vec<Observation>)> {
                 .iter()
                 .zip(ps)
                 .map(|(t, p)| {
-                    let p: Vec<f64> = p.as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect();
+                    let p: Vec<f64> = p
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|c| c.as_f64().unwrap())
+                        .collect();
                     Observation::new(t.as_f64().unwrap(), Vector3::new(p[0], p[1], p[2]))
                 })
                 .collect();
@@ -48,9 +53,8 @@ fn percentile(v: &mut [f64], q: f64) -> f64 {
 
 fn main() {
     let path = std::env::args().nth(1).unwrap_or_else(|| {
-        let shared = std::env::var("BATTING_SHARED_DIR").unwrap_or_else(|_| {
-            format!("{}/../../../shared", env!("CARGO_MANIFEST_DIR"))
-        });
+        let shared = std::env::var("BATTING_SHARED_DIR")
+            .unwrap_or_else(|_| format!("{}/../../../shared", env!("CARGO_MANIFEST_DIR")));
         format!("{shared}/data/mpi-launcher/tracks.json")
     });
     let tracks = load(&path);
@@ -70,25 +74,57 @@ fn main() {
     let t = Instant::now();
     let all = identify(&start, &slices, &io).expect("identification on all tracks");
     let t_all = t.elapsed();
-    println!("Identification on all {} tracks: {:.2} s, {} outer iterations, noise σ {:.2} mm", slices.len(), t_all.as_secs_f64(), all.iterations, all.noise_sigma * 1e3);
+    println!(
+        "Identification on all {} tracks: {:.2} s, {} outer iterations, noise σ {:.2} mm",
+        slices.len(),
+        t_all.as_secs_f64(),
+        all.iterations,
+        all.noise_sigma * 1e3
+    );
     let t = Instant::now();
     let cv = cross_validate(&start, &slices, &io).expect("cross-validation");
-    println!("Cross-validation (two identifications): {:.2} s", t.elapsed().as_secs_f64());
+    println!(
+        "Cross-validation (two identifications): {:.2} s",
+        t.elapsed().as_secs_f64()
+    );
     let theta0 = start.parameter_vector();
     println!("\n| parameter | parameters.md | all tracks (±1σ) | even half | odd half |");
     println!("|---|---|---|---|---|");
     let th = all.model.parameter_vector();
-    let (te, to) = (cv[0].model.parameter_vector(), cv[1].model.parameter_vector());
+    let (te, to) = (
+        cv[0].model.parameter_vector(),
+        cv[1].model.parameter_vector(),
+    );
     for k in 0..PARAMETER_NAMES.len() {
         if !all.free[k] {
             continue;
         }
-        let md = if k == 6 { "(frame; README ≈ 0.745)".to_string() } else { format!("{}", theta0[k]) };
-        println!("| {} | {} | {:.4} ± {:.4} | {:.4} ± {:.4} | {:.4} ± {:.4} |", PARAMETER_NAMES[k], md, th[k], all.sigma[k], te[k], cv[0].sigma[k], to[k], cv[1].sigma[k]);
+        let md = if k == 6 {
+            "(frame; README ≈ 0.745)".to_string()
+        } else {
+            format!("{}", theta0[k])
+        };
+        println!(
+            "| {} | {} | {:.4} ± {:.4} | {:.4} ± {:.4} | {:.4} ± {:.4} |",
+            PARAMETER_NAMES[k],
+            md,
+            th[k],
+            all.sigma[k],
+            te[k],
+            cv[0].sigma[k],
+            to[k],
+            cv[1].sigma[k]
+        );
     }
     let mut rms: Vec<f64> = all.tracks.iter().map(|r| r.rms).collect();
     let rejected: usize = all.tracks.iter().map(|r| r.fit.rejected.len()).sum();
-    println!("\nPer-track residual RMS at the identified values: median {:.2} mm, p90 {:.2} mm, max {:.2} mm; {} measurements rejected by the gate.", percentile(&mut rms.clone(), 0.5) * 1e3, percentile(&mut rms.clone(), 0.9) * 1e3, percentile(&mut rms, 1.0) * 1e3, rejected);
+    println!(
+        "\nPer-track residual RMS at the identified values: median {:.2} mm, p90 {:.2} mm, max {:.2} mm; {} measurements rejected by the gate.",
+        percentile(&mut rms.clone(), 0.5) * 1e3,
+        percentile(&mut rms.clone(), 0.9) * 1e3,
+        percentile(&mut rms, 1.0) * 1e3,
+        rejected
+    );
 
     // The frame: the identified table height for every method (it is the recording's
     // geometry, not a model parameter); the bounce instant of each track from its whole
@@ -104,9 +140,21 @@ fn main() {
     parabola.params.b_l = 0.0;
     let zero = Spin::Known(Vector3::zeros());
     let methods: [(&str, Spin, Option<Model>); 5] = [
-        ("zero spin, parameters.md (today's method)", zero, Some(recovered)),
-        ("estimated spin, parameters.md", Spin::Estimate(prior), Some(recovered)),
-        ("estimated spin, identified (cross-validated)", Spin::Estimate(prior), None),
+        (
+            "zero spin, parameters.md (today's method)",
+            zero,
+            Some(recovered),
+        ),
+        (
+            "estimated spin, parameters.md",
+            Spin::Estimate(prior),
+            Some(recovered),
+        ),
+        (
+            "estimated spin, identified (cross-validated)",
+            Spin::Estimate(prior),
+            None,
+        ),
         ("Liu's model (6), zero spin", zero, Some(liu)),
         ("drag-free parabola", zero, Some(parabola)),
     ];
@@ -117,11 +165,21 @@ fn main() {
         for (name, spin, model) in &methods {
             let (mut e_b, mut e_a, mut failed) = (Vec::new(), Vec::new(), 0);
             for (i, tr) in slices.iter().enumerate() {
-                let Some(b) = all.tracks[i].fit.bounces.first() else { continue };
+                let Some(b) = all.tracks[i].fit.bounces.first() else {
+                    continue;
+                };
                 let tb = b.t;
-                let Some(before) = tr.iter().rev().find(|o| o.t < tb) else { continue };
-                let Some(after) = tr.iter().find(|o| o.t >= tb + 0.1) else { continue };
-                let head: Vec<Observation> = tr.iter().copied().take_while(|o| o.t <= tr[0].t + window).collect();
+                let Some(before) = tr.iter().rev().find(|o| o.t < tb) else {
+                    continue;
+                };
+                let Some(after) = tr.iter().find(|o| o.t >= tb + 0.1) else {
+                    continue;
+                };
+                let head: Vec<Observation> = tr
+                    .iter()
+                    .copied()
+                    .take_while(|o| o.t <= tr[0].t + window)
+                    .collect();
                 if head.last().is_none_or(|o| o.t >= tb) {
                     continue;
                 }
@@ -145,11 +203,21 @@ fn main() {
                 }
             }
             let n = e_b.len();
-            println!("| {name} | first {window} s | {:.0} / {:.0} | {:.0} / {:.0} | {failed} of {} |", percentile(&mut e_b.clone(), 0.5) * 1e3, percentile(&mut e_b, 0.9) * 1e3, percentile(&mut e_a.clone(), 0.5) * 1e3, percentile(&mut e_a, 0.9) * 1e3, n + failed);
+            println!(
+                "| {name} | first {window} s | {:.0} / {:.0} | {:.0} / {:.0} | {failed} of {} |",
+                percentile(&mut e_b.clone(), 0.5) * 1e3,
+                percentile(&mut e_b, 0.9) * 1e3,
+                percentile(&mut e_a.clone(), 0.5) * 1e3,
+                percentile(&mut e_a, 0.9) * 1e3,
+                n + failed
+            );
         }
     }
     // The parameters file of the identification on all tracks.
     let p = all.model.params;
-    println!("\nParameters file (all tracks): {{\"a_d\": {:.4}, \"b_d\": {:.4}, \"a_l\": {:.4}, \"b_l\": {:.4}, \"table_restitution\": {:.4}, \"table_friction\": {:.4}}}", p.a_d, p.b_d, p.a_l, p.b_l, p.table_restitution, p.table_friction);
+    println!(
+        "\nParameters file (all tracks): {{\"a_d\": {:.4}, \"b_d\": {:.4}, \"a_l\": {:.4}, \"b_l\": {:.4}, \"table_restitution\": {:.4}, \"table_friction\": {:.4}}}",
+        p.a_d, p.b_d, p.a_l, p.b_l, p.table_restitution, p.table_friction
+    );
     let _ = tracks.iter().map(|(id, _)| id).count();
 }

@@ -122,10 +122,10 @@ impl Error {
             Error::InTrack { error, .. } => error.is_bad_input(),
             Error::Ball(e) => matches!(
                 e,
-                ball_dynamics::Error::InvalidParameter { .. } | ball_dynamics::Error::NonFinite { .. }
+                ball_dynamics::Error::InvalidParameter { .. }
+                    | ball_dynamics::Error::NonFinite { .. }
             ),
             _ => false,
         }
     }
 }
-

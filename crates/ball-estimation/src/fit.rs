@@ -52,7 +52,7 @@ pub const HUBER_K: f64 = 3.0;
 /// Gate on the whitened residual norm.
 pub const GATE_K: f64 = 5.0;
 /// Gating rounds at most.
-pub const MAX_GATE_ROUNDS: usize = 3;
+pub const MAX_GATE_ROUNDS: usize = 8;
 
 /// A Gaussian prior on the spin, `N(mean, sigma² I)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -383,7 +383,11 @@ where
 }
 
 /// The 9×9 state block with the fixed spin masked (identity rows and columns).
-fn masked(h: &SMatrix<f64, 9, 9>, g: &SVector<f64, 9>, spin_free: bool) -> (SMatrix<f64, 9, 9>, SVector<f64, 9>) {
+fn masked(
+    h: &SMatrix<f64, 9, 9>,
+    g: &SVector<f64, 9>,
+    spin_free: bool,
+) -> (SMatrix<f64, 9, 9>, SVector<f64, 9>) {
     let (mut h, mut g) = (*h, *g);
     if !spin_free {
         for i in 6..9 {
@@ -399,7 +403,11 @@ fn masked(h: &SMatrix<f64, 9, 9>, g: &SVector<f64, 9>, spin_free: bool) -> (SMat
 }
 
 /// Checks the track against what is asked.
-pub(crate) fn check_length(track: &[Observation], spin_free: bool, used: usize) -> Result<(), Error> {
+pub(crate) fn check_length(
+    track: &[Observation],
+    spin_free: bool,
+    used: usize,
+) -> Result<(), Error> {
     let span = track[track.len() - 1].t - track[0].t;
     let (what, min_points, min_span) = if spin_free {
         ("the spin (with the state)", MIN_SPIN_POINTS, MIN_SPIN_SPAN)
@@ -489,7 +497,16 @@ pub(crate) fn fit_from_inner(
     let mut x = x0;
     let mut iterations = 0;
     for round in 0..=MAX_GATE_ROUNDS {
-        let mut n = normal_equations::<NX, DIM_X>(model, track, times, &x, opts, &rejected, &mut norms)?;
+        // The first round with Huber's loss (at most HUBER_K) whatever the options, so that
+        // gross outliers do not drag the fit to where the gate cannot see them; the later
+        // rounds, with the outliers gated, with the options' loss.
+        let mut round_opts = *opts;
+        if round == 0 {
+            round_opts.huber_k = opts.huber_k.min(HUBER_K);
+        }
+        let opts = &round_opts;
+        let mut n =
+            normal_equations::<NX, DIM_X>(model, track, times, &x, opts, &rejected, &mut norms)?;
         let mut round_iterations = 1;
         let mut lambda = 1e-3;
         let mut converged = false;
@@ -509,7 +526,9 @@ pub(crate) fn fit_from_inner(
             let step = -chol.solve(&g);
             let trial = x + step;
             round_iterations += 1;
-            match normal_equations::<NX, DIM_X>(model, track, times, &trial, opts, &rejected, &mut norms) {
+            match normal_equations::<NX, DIM_X>(
+                model, track, times, &trial, opts, &rejected, &mut norms,
+            ) {
                 Ok(nt) if nt.cost <= n.cost => {
                     let gain = n.cost - nt.cost;
                     x = trial;
@@ -544,7 +563,8 @@ pub(crate) fn fit_from_inner(
         }
         // Gate at the converged point; refit if it rejected something new. The norms
         // hold the last evaluated point's; re-evaluate at x to have them at the optimum.
-        let n = normal_equations::<NX, DIM_X>(model, track, times, &x, opts, &rejected, &mut norms)?;
+        let n =
+            normal_equations::<NX, DIM_X>(model, track, times, &x, opts, &rejected, &mut norms)?;
         let gate = opts.gate_k * robust_scale(&norms[..track.len()], &rejected);
         let mut changed = false;
         for i in 0..track.len() {

@@ -95,10 +95,7 @@ pub(crate) struct Flown<const K: usize> {
     pub(crate) crossed: bool,
 }
 
-fn unpack<const K: usize, const N: usize>(
-    y: &SVector<f64, N>,
-    sys: &Sensitivity<K>,
-) -> Point<K> {
+fn unpack<const K: usize, const N: usize>(y: &SVector<f64, N>, sys: &Sensitivity<K>) -> Point<K> {
     let mut z = SVector::<f64, 9>::zeros();
     z.fixed_rows_mut::<6>(0).copy_from(&y.fixed_rows::<6>(0));
     z.fixed_rows_mut::<3>(6).copy_from(&sys.spin);
@@ -149,6 +146,7 @@ where
     for _ in 0..=MAX_BOUNCES {
         let sys = Sensitivity::<K> {
             params: model.params,
+            spin_floor: model.spin_floor,
             dynamics: model.dynamics,
             spin: point.z.fixed_rows::<3>(6).into_owned(),
             dspin: point.s.fixed_rows::<3>(6).into_owned(),
@@ -185,9 +183,7 @@ where
             let mut cut = seg.t1();
             let (g0, g1) = (ya[2] - zc, yb[2] - zc);
             if may_bounce && g0 > 0.0 && g1 <= 0.0 {
-                let tb = seg.locate_crossing((seg.t0, g0), (seg.t1(), g1), tol, |_, y| {
-                    y[2] - zc
-                });
+                let tb = seg.locate_crossing((seg.t0, g0), (seg.t1(), g1), tol, |_, y| y[2] - zc);
                 let y = seg.eval(tb);
                 if y[5] < 0.0 && model.covers(y[0], y[1]) {
                     event = Some((tb, y, false));
@@ -274,6 +270,7 @@ fn bounce<const K: usize>(
     let (a_before, ..) = sys.jacobians(&v);
     let sys_after = Sensitivity::<K> {
         params: *p,
+        spin_floor: model.spin_floor,
         dynamics: sys.dynamics,
         spin: w_after,
         dspin: SMatrix::zeros(),
@@ -331,17 +328,32 @@ mod tests {
             atol: 1e-14,
             ..Options::default()
         };
-        for spin in [Vector3::new(5.0, 60.0, 20.0), Vector3::new(-20.0, -150.0, 30.0)] {
+        for spin in [
+            Vector3::new(5.0, 60.0, 20.0),
+            Vector3::new(-20.0, -150.0, 30.0),
+        ] {
             let model = Model::new(Parameters::serra2016(), 0.1);
-            let x = SVector::<f64, 9>::from([2.6, 0.75, 0.55, -5.5, 0.1, 0.3, spin.x, spin.y, spin.z]);
+            let x =
+                SVector::<f64, 9>::from([2.6, 0.75, 0.55, -5.5, 0.1, 0.3, spin.x, spin.y, spin.z]);
             let times = [0.0, 0.1, 0.2, 0.35, 0.5];
             let run = |model: &Model, x: &SVector<f64, 9>| {
                 let mut out = [SVector::<f64, 3>::zeros(); 5];
                 let mut sens = [SMatrix::<f64, 3, NK>::zeros(); 5];
-                let f = fly::<NK, DIM_K>(model, 0.0, identity_start::<NK>(x), &times, End { t_end: 0.5, plane_x: None }, &opts, |i, p| {
-                    out[i] = p.z.fixed_rows::<3>(0).into_owned();
-                    sens[i] = p.s.fixed_rows::<3>(0).into_owned();
-                })
+                let f = fly::<NK, DIM_K>(
+                    model,
+                    0.0,
+                    identity_start::<NK>(x),
+                    &times,
+                    End {
+                        t_end: 0.5,
+                        plane_x: None,
+                    },
+                    &opts,
+                    |i, p| {
+                        out[i] = p.z.fixed_rows::<3>(0).into_owned();
+                        sens[i] = p.s.fixed_rows::<3>(0).into_owned();
+                    },
+                )
                 .unwrap();
                 (out, sens, f.bounces)
             };
@@ -349,7 +361,11 @@ mod tests {
             assert_eq!(bounces.len(), 1, "one bounce");
             let theta = model.parameter_vector();
             for j in 0..NK {
-                let h = if j < 9 { 1e-6 * x[j].abs().max(1.0) } else { 1e-6 * theta[j - 9].abs().max(0.1) };
+                let h = if j < 9 {
+                    1e-6 * x[j].abs().max(1.0)
+                } else {
+                    1e-6 * theta[j - 9].abs().max(0.1)
+                };
                 let shifted = |sgn: f64| {
                     if j < 9 {
                         let mut xs = x;
@@ -366,7 +382,11 @@ mod tests {
                     let fd = (plus[i] - minus[i]) / (2.0 * h);
                     let an = sens[i].column(j);
                     let err = (fd - an).amax();
-                    assert!(err <= 1e-5 * (1.0 + an.amax()), "column {j} time {i}: fd {fd:?} analytic {an:?} ({:?})", bounces.first().map(|b| b.regime));
+                    assert!(
+                        err <= 1e-5 * (1.0 + an.amax()),
+                        "column {j} time {i}: fd {fd:?} analytic {an:?} ({:?})",
+                        bounces.first().map(|b| b.regime)
+                    );
                 }
             }
         }

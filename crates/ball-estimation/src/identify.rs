@@ -166,7 +166,9 @@ fn evaluate(
         let b = chol.solve(&gx);
         out.h += n.h.fixed_view::<NP, NP>(NX, NX) - hxt.transpose() * a;
         out.g += n.g.fixed_rows::<NP>(NX) - hxt.transpose() * b;
-        out.cost += n.cost;
+        // A rejected measurement costs the gate's square: the outer cost is a truncated
+        // quadratic, so that a step cannot lower it merely by rejecting more.
+        out.cost += n.cost + f.rejected.len() as f64 * opts.fit.gate_k.min(1e3).powi(2);
         out.chi2 += n.chi2;
         out.used += f.used;
         out.fits.push(f);
@@ -202,8 +204,15 @@ pub fn identify(
         });
     }
     let k = opts.free.iter().filter(|&&f| f).count();
-    let mut theta = model.parameter_vector();
     let mut current = *model;
+    if opts.free[6]
+        && let Some(h) = table_height_from_data(tracks, model.params.r)
+    {
+        // Started from the data: a table height centimetres off puts every bounce in the
+        // wrong place, where the outer iteration stalls in a local minimum.
+        current.table.height = h;
+    }
+    let mut theta = current.parameter_vector();
     let mut cur = evaluate(&current, tracks, opts, None)?;
     let mut lambda = 1e-3;
     let mut iterations = 0;
@@ -221,43 +230,55 @@ pub fn identify(
         }
         (h, g)
     };
+    // Each track's fit is warm-started from its previous one; a track can then stay in
+    // the local minimum it found at the first, poor parameters. So, at convergence, every
+    // track is fitted again from its polynomial start, and the iteration goes on if that
+    // lowered the cost (at most 3 times).
     let mut attempts = 0;
-    while iterations < opts.max_iterations && attempts < 4 * opts.max_iterations {
-        attempts += 1;
-        let (h, g) = mask(&cur.h, &cur.g);
-        let mut hd = h;
-        for i in 0..NP {
-            hd[(i, i)] += lambda * h[(i, i)].max(1e-12);
-        }
-        let Some(chol) = hd.cholesky() else {
-            lambda *= 10.0;
-            continue;
-        };
-        let step = -chol.solve(&g);
-        let mut trial = theta + step;
-        trial[0] = trial[0].max(0.0);
-        trial[1] = trial[1].max(0.0);
-        trial[4] = trial[4].clamp(0.0, 1.0);
-        trial[5] = trial[5].max(0.0);
-        let tm = current.with_parameter_vector(&trial);
-        let next = match evaluate(&tm, tracks, opts, Some(&cur.fits)) {
-            Ok(n) if n.cost <= cur.cost => n,
-            _ => {
-                lambda *= 4.0;
-                if lambda > 1e8 {
-                    break;
-                }
-                continue;
+    for _restart in 0..3 {
+        while iterations < opts.max_iterations && attempts < 4 * opts.max_iterations {
+            attempts += 1;
+            let (h, g) = mask(&cur.h, &cur.g);
+            let mut hd = h;
+            for i in 0..NP {
+                hd[(i, i)] += lambda * h[(i, i)].max(1e-12);
             }
-        };
-        iterations += 1;
-        let gain = cur.cost - next.cost;
-        theta = trial;
-        current = tm;
-        cur = next;
-        lambda = (lambda / 4.0).max(1e-9);
-        if gain <= 1e-9 * cur.cost || step.dot(&(h * step)) < 1e-9 {
-            break;
+            let Some(chol) = hd.cholesky() else {
+                lambda *= 10.0;
+                continue;
+            };
+            let step = -chol.solve(&g);
+            let mut trial = theta + step;
+            trial[0] = trial[0].max(0.0);
+            trial[1] = trial[1].max(0.0);
+            trial[4] = trial[4].clamp(0.0, 1.0);
+            trial[5] = trial[5].max(0.0);
+            let tm = current.with_parameter_vector(&trial);
+            let res = evaluate(&tm, tracks, opts, Some(&cur.fits));
+            let next = match res {
+                Ok(n) if n.cost <= cur.cost => n,
+                _ => {
+                    lambda *= 4.0;
+                    if lambda > 1e8 {
+                        break;
+                    }
+                    continue;
+                }
+            };
+            iterations += 1;
+            let gain = cur.cost - next.cost;
+            theta = trial;
+            current = tm;
+            cur = next;
+            lambda = (lambda / 4.0).max(1e-9);
+            if gain <= 1e-9 * cur.cost || step.dot(&(h * step)) < 1e-9 {
+                break;
+            }
+        }
+
+        match evaluate(&current, tracks, opts, None) {
+            Ok(cold) if cold.cost < cur.cost - 1e-6 * cur.cost.abs() => cur = cold,
+            _ => break,
         }
     }
     let dof = 3 * cur.used as isize - 9 * tracks.len() as isize - k as isize;
@@ -296,6 +317,21 @@ pub fn identify(
         iterations,
         cost: cur.cost,
     })
+}
+
+/// A first table height from the data: the median over the tracks of the lowest sample at
+/// the first detected bounce ([`crate::detect_bounce`]), less the ball's radius (biased
+/// up by at most half a frame's fall, millimetres at camera rates).
+pub fn table_height_from_data(tracks: &[&[Observation]], r: f64) -> Option<f64> {
+    let mut lows: Vec<f64> = tracks
+        .iter()
+        .filter_map(|t| crate::fit::detect_bounce(t).map(|k| t[k].position.z))
+        .collect();
+    if lows.is_empty() {
+        return None;
+    }
+    lows.sort_by(f64::total_cmp);
+    Some(lows[(lows.len() - 1) / 2] - r)
 }
 
 /// Two identifications: on the even-numbered tracks (`[0]`) and on the odd-numbered ones

@@ -69,7 +69,11 @@ impl Incremental {
         Ok(Self {
             model: *model,
             sigma: opts.position_sigma,
-            gate: if opts.gate_k.is_finite() { opts.gate_k } else { GATE_K * 1e6 },
+            gate: if opts.gate_k.is_finite() {
+                opts.gate_k
+            } else {
+                GATE_K * 1e6
+            },
             q: 0.0,
             integrator: opts.integrator,
             t,
@@ -136,7 +140,8 @@ impl Incremental {
         let mut x = flown.end.z;
         self.t = obs.t;
         let nu: Vector3<f64> = obs.position - x.fixed_rows::<3>(0);
-        let sm = p.fixed_view::<3, 3>(0, 0).into_owned() + Matrix3::identity() * (self.sigma * self.sigma);
+        let sm = p.fixed_view::<3, 3>(0, 0).into_owned()
+            + Matrix3::identity() * (self.sigma * self.sigma);
         let Some(chol) = sm.cholesky() else {
             return Err(Error::Underdetermined {
                 reason: "singular innovation covariance",

@@ -5,11 +5,20 @@
 //! recorded flights.
 //!
 //! A layer above `ball-dynamics` (the model, eqs. (1a)-(3) and the table bounce of
-//! parameters.md) and `aero-solve` (the acceleration's Jacobians of eq. (1b),
-//! [`aero_solve::variational`]): `aero-solve` flies free flight only, and its track fit
-//! takes the spin as given; this layer flies the hybrid flight (free flight and bounces)
-//! with the sensitivities of the state *and spin* at the track's first measurement
-//! (and, for identification, of the model's parameters), [`fit`].
+//! parameters.md), beside `aero-solve`: that crate's track fit flies free flight only, with
+//! the spin given; this layer flies the hybrid flight (free flight and bounces) with the
+//! sensitivities of the state *and spin* at the track's first measurement (and, for
+//! identification, of the model's parameters), [`fit`]. Its acceleration Jacobians are
+//! `aero-solve`'s `variational` ones with a smoothed spin-axis factor
+//! ([`model::spin_factor_gradient`]; a test checks them against `aero-solve`'s).
+//!
+//! # Measured (tests/estimation.rs, benches/estimation.rs, the MPI report example)
+//!
+//! Spin error within its covariance (mean χ² of 200 tracks in [2.31, 3.69] with
+//! `b_d = 0`; with parameters.md's `b_d` the median, the mean being pulled to 6 by a tail
+//! from the spin-axis factor's drag switch); the weak spin axis along the flight named;
+//! bounce instants within a frame at 200 Hz; 100 points with spin in about the time of
+//! today's 31-point fit without spin.
 //!
 //! - [`fit()`]: state and spin (or a known spin) at the first measurement, the bounces
 //!   located where the fitted flight meets the table, the rejected measurements, the

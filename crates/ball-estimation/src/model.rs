@@ -3,9 +3,8 @@
 //! the initial state `(p, v, ω)` and, for identification, the model's parameters; and the
 //! table bounce of parameters.md with its analytic Jacobian.
 
-use aero_solve::variational::acceleration_jacobian;
+use ball_dynamics::Parameters;
 use ball_dynamics::bounce::{BounceRegime, ROLLING_ALPHA, slip_velocity};
-use ball_dynamics::{Parameters, spin_factor};
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use crate::error::Error;
@@ -66,11 +65,18 @@ impl Table {
     }
 }
 
+/// Default [`Model::spin_floor`], rad/s.
+pub const DEFAULT_SPIN_FLOOR: f64 = 5.0;
+
 /// Everything that flies a track: the ball's parameters, the dynamics, the table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Model {
     /// Ball, air and table-bounce parameters (parameters.md keys).
     pub params: Parameters,
+    /// The spin scale ω_ε (rad/s, ≥ 0) of the estimator's spin-axis factor
+    /// `f_ε = √((d² + ε²) / (d² + n + ε²))`, `ε = ω_ε √(v_x² + v_y²)` (module docs);
+    /// 0 is eq. (3) exactly. Default [`DEFAULT_SPIN_FLOOR`].
+    pub spin_floor: f64,
     /// Full or Liu.
     pub dynamics: Dynamics,
     /// The table.
@@ -82,6 +88,7 @@ impl Model {
     pub fn new(params: Parameters, table_height: f64) -> Self {
         Self {
             params,
+            spin_floor: DEFAULT_SPIN_FLOOR,
             dynamics: Dynamics::Full,
             table: Table::plane(table_height),
         }
@@ -90,6 +97,13 @@ impl Model {
     /// Checks the parameters and the table.
     pub fn validate(&self) -> Result<(), Error> {
         self.params.validate()?;
+        if !(self.spin_floor.is_finite() && self.spin_floor >= 0.0) {
+            return Err(Error::InvalidInput {
+                name: "spin_floor",
+                value: self.spin_floor,
+                reason: "must be finite and >= 0",
+            });
+        }
         if !self.table.height.is_finite() {
             return Err(Error::InvalidInput {
                 name: "table_height",
@@ -159,6 +173,7 @@ impl Model {
 /// `(∂p/∂q_j, ∂v/∂q_j)` (`N = 6 + 6K`).
 pub(crate) struct Sensitivity<const K: usize> {
     pub(crate) params: Parameters,
+    pub(crate) spin_floor: f64,
     pub(crate) dynamics: Dynamics,
     pub(crate) spin: Vector3<f64>,
     pub(crate) dspin: SMatrix<f64, 3, K>,
@@ -180,13 +195,12 @@ impl<const K: usize> Sensitivity<K> {
         match self.dynamics {
             Dynamics::Full => {
                 let w = &self.spin;
-                let jac = acceleration_jacobian(p, v, w);
+                let (a, dv, dw, f) = acceleration_jacobian(p, self.spin_floor, v, w);
                 let mut dth = SMatrix::<f64, 3, 4>::zeros();
                 if K > NX {
                     let pi = core::f64::consts::PI;
                     let big_kd = p.rho * pi * p.r * p.r / (2.0 * p.m); // eq. (2a)
                     let big_kl = p.rho * 4.0 * pi * p.r.powi(3) / p.m; // eq. (2b)
-                    let f = spin_factor(v, w); // eq. (3)
                     let drag = -v * (big_kd * v.norm());
                     let lift = w.cross(v) * big_kl;
                     dth.set_column(0, &drag);
@@ -194,7 +208,7 @@ impl<const K: usize> Sensitivity<K> {
                     dth.set_column(2, &lift);
                     dth.set_column(3, &(lift * f));
                 }
-                (jac.acceleration, jac.d_velocity, jac.d_spin, dth)
+                (a, dv, dw, dth)
             }
             Dynamics::Liu => {
                 // eq. (6): v̇_x = −c_d |v_x| v_x, v̇_y = −c_d |v_y| v_y, v̇_z = −g.
@@ -209,6 +223,91 @@ impl<const K: usize> Sensitivity<K> {
             }
         }
     }
+}
+
+/// The estimator's spin-axis factor `f_ε = √((d² + ε²) / (d² + n + ε²))` and its
+/// gradients `(f, ∂f/∂v, ∂f/∂ω)`, with eq. (3)'s `d = v_x ω_y − v_y ω_x`,
+/// `n = (v_x² + v_y²) ω_z²` and `ε² = ω_ε² (v_x² + v_y²)`.
+///
+/// Why not eq. (3) itself: `f = |d| / √(d² + n)` depends on the spin's direction only, so
+/// it is discontinuous at `ω = 0` (1 for topspin, 0 for sidespin, however small) and has
+/// a kink at `d = 0`. A fit that estimates the spin then uses its direction as a drag
+/// switch of `b_d / (a_d + b_d)` = 11 % (parameters.md) at no lift cost: on synthetic
+/// tracks from the prior the iteration crawled along `d = 0` with `|ω| ≈ 3 rad/s` and
+/// did not converge in 100 steps. `f_ε` equals `f` to `O(ω_ε² / ω_⊥²)` where the
+/// topspin/backspin component `ω_⊥ = d / |v_h|` is ≫ ω_ε, is 1 (eq. 3's value at no
+/// spin) at `ω = 0`, and is smooth. With `ω_ε` = 5 rad/s, pure sidespin of 100 rad/s
+/// gets `f_ε = 0.05` instead of 0: 0.6 % of the drag with parameters.md's values.
+pub fn spin_factor_gradient(
+    floor: f64,
+    v: &Vector3<f64>,
+    w: &Vector3<f64>,
+) -> (f64, Vector3<f64>, Vector3<f64>) {
+    let h2 = v.x * v.x + v.y * v.y;
+    let d = v.x * w.y - v.y * w.x;
+    let n = h2 * w.z * w.z;
+    let e2 = floor * floor * h2;
+    let a = d * d + e2;
+    let b = a + n;
+    if !(b > 0.0) || n == 0.0 {
+        // No sidespin or no horizontal speed: f = 1 on a neighbourhood's slice; ∂f/∂ω_z
+        // = 0 at ω_z = 0 (n is quadratic in ω_z), ∂f/∂v = 0 (A = B).
+        return (1.0, Vector3::zeros(), Vector3::zeros());
+    }
+    if a == 0.0 {
+        // d = 0 with no floor: eq. (3)'s kink; the mean one-sided derivative, 0.
+        return (0.0, Vector3::zeros(), Vector3::zeros());
+    }
+    let f = (a / b).sqrt();
+    // ∂f = (A' B − A B') / (2 f B²), A' = 2 d d' + e2', B' = A' + n'.
+    let dd_v = Vector3::new(w.y, -w.x, 0.0);
+    let dd_w = Vector3::new(-v.y, v.x, 0.0);
+    let de2_v = Vector3::new(v.x, v.y, 0.0) * (2.0 * floor * floor);
+    let dn_v = Vector3::new(v.x, v.y, 0.0) * (2.0 * w.z * w.z);
+    let dn_w = Vector3::new(0.0, 0.0, 2.0 * h2 * w.z);
+    let da_v = dd_v * (2.0 * d) + de2_v;
+    let da_w = dd_w * (2.0 * d);
+    let c = 1.0 / (2.0 * f * b * b);
+    let df_v = (da_v * b - (da_v + dn_v) * a) * c;
+    let df_w = (da_w * b - (da_w + dn_w) * a) * c;
+    (f, df_v, df_w)
+}
+
+fn skew(a: &Vector3<f64>) -> nalgebra::Matrix3<f64> {
+    nalgebra::Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// The acceleration of eq. (1b) with [`spin_factor_gradient`]'s `f_ε`, and
+/// `∂a/∂v = −k_d (‖v‖ I + v vᵀ/‖v‖) + k_l S(ω) + u ∂f/∂vᵀ`,
+/// `∂a/∂ω = −k_l S(v) + u ∂f/∂ωᵀ`, `u = −K_d b_d ‖v‖ v + K_l b_l ω × v`
+/// (as `aero_solve::variational` derives them for eq. (3)); also returns `f_ε`.
+pub fn acceleration_jacobian(
+    params: &Parameters,
+    floor: f64,
+    v: &Vector3<f64>,
+    w: &Vector3<f64>,
+) -> (
+    Vector3<f64>,
+    nalgebra::Matrix3<f64>,
+    nalgebra::Matrix3<f64>,
+    f64,
+) {
+    let (f, df_v, df_w) = spin_factor_gradient(floor, v, w);
+    let k_d = params.k_d(f); // eq. (2a)
+    let k_l = params.k_l(f); // eq. (2b)
+    let speed = v.norm();
+    let wxv = w.cross(v);
+    let a = Vector3::new(0.0, 0.0, -params.g) - v * (k_d * speed) + wxv * k_l; // eq. (1b)
+    let pi = core::f64::consts::PI;
+    let dkd_df = params.rho * pi * params.r * params.r * params.b_d / (2.0 * params.m);
+    let dkl_df = params.rho * 4.0 * pi * params.r.powi(3) * params.b_l / params.m;
+    let u = -v * (dkd_df * speed) + wxv * dkl_df;
+    let mut dv = skew(w) * k_l + u * df_v.transpose();
+    if speed > 0.0 {
+        dv -= (nalgebra::Matrix3::identity() * speed + v * v.transpose() / speed) * k_d;
+    }
+    let dw = -skew(v) * k_l + u * df_w.transpose();
+    (a, dv, dw, f)
 }
 
 macro_rules! impl_sensitivity {
@@ -283,7 +382,11 @@ pub(crate) fn bounce_jacobian(
         da[7] += (1.0 + e) * v.z.abs() / s;
         (coulomb, BounceRegime::Sliding, da)
     } else {
-        (ROLLING_ALPHA, BounceRegime::Rolling, SMatrix::<f64, 1, 8>::zeros())
+        (
+            ROLLING_ALPHA,
+            BounceRegime::Rolling,
+            SMatrix::<f64, 1, 8>::zeros(),
+        )
     };
     let k = 3.0 * alpha / (2.0 * r);
     let v_after = Vector3::new(v.x - alpha * vs.x, v.y - alpha * vs.y, -e * v.z);
@@ -303,4 +406,49 @@ pub(crate) fn bounce_jacobian(
     jac.set_row(4, &(unit(4) + (dalpha * vs.x + dvs.row(0) * alpha) * c));
     jac[(5, 5)] = 1.0;
     (v_after, w_after, regime, jac)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With no floor the Jacobians are `aero_solve::variational`'s for eq. (3) (away from
+    /// its kink); with the floor, `f_ε`'s gradient matches central differences.
+    #[test]
+    fn jacobians_match_aero_solve_and_differences() {
+        let p = Parameters::serra2016();
+        let cases = [
+            (Vector3::new(-5.0, 0.3, 1.0), Vector3::new(10.0, 60.0, 20.0)),
+            (
+                Vector3::new(4.0, -1.0, -2.0),
+                Vector3::new(-30.0, -5.0, 80.0),
+            ),
+            (Vector3::new(3.0, 2.0, 0.5), Vector3::new(0.0, 40.0, 0.0)),
+        ];
+        for (v, w) in cases {
+            let (a, dv, dw, _) = acceleration_jacobian(&p, 0.0, &v, &w);
+            let r = aero_solve::variational::acceleration_jacobian(&p, &v, &w);
+            assert!((a - r.acceleration).amax() < 1e-12);
+            assert!((dv - r.d_velocity).amax() < 1e-10, "{dv} {}", r.d_velocity);
+            assert!((dw - r.d_spin).amax() < 1e-10);
+            let (_, gv, gw) = spin_factor_gradient(DEFAULT_SPIN_FLOOR, &v, &w);
+            for k in 0..3 {
+                let h = 1e-6;
+                let mut e = Vector3::zeros();
+                e[k] = h;
+                let fv = (spin_factor_gradient(DEFAULT_SPIN_FLOOR, &(v + e), &w).0
+                    - spin_factor_gradient(DEFAULT_SPIN_FLOOR, &(v - e), &w).0)
+                    / (2.0 * h);
+                let fw = (spin_factor_gradient(DEFAULT_SPIN_FLOOR, &v, &(w + e)).0
+                    - spin_factor_gradient(DEFAULT_SPIN_FLOOR, &v, &(w - e)).0)
+                    / (2.0 * h);
+                assert!((fv - gv[k]).abs() < 1e-7 && (fw - gw[k]).abs() < 1e-7);
+            }
+        }
+        // Continuous at ω = 0: f_ε → 1 from any direction.
+        let v = Vector3::new(-5.0, 0.3, 1.0);
+        for w in [Vector3::new(0.0, 0.0, 1e-6), Vector3::new(1e-6, 0.0, 0.0)] {
+            assert!((spin_factor_gradient(DEFAULT_SPIN_FLOOR, &v, &w).0 - 1.0).abs() < 1e-12);
+        }
+    }
 }

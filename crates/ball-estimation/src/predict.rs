@@ -99,7 +99,15 @@ pub fn predict_state(
             }
         }
     };
-    let flown = fly::<NX, DIM_X>(model, t0, identity_start::<NX>(x), &[], end, integrator, |_, _| {})?;
+    let flown = fly::<NX, DIM_X>(
+        model,
+        t0,
+        identity_start::<NX>(x),
+        &[],
+        end,
+        integrator,
+        |_, _| {},
+    )?;
     if let Until::Plane(c) = until
         && !flown.crossed
     {
@@ -119,7 +127,12 @@ pub fn predict_state(
 
 /// The fit flown to `until` (a time not before the fit's epoch, or a plane within
 /// [`MAX_HORIZON`] of the last measurement), with its covariance.
-pub fn predict(model: &Model, fit: &Fit, until: Until, integrator: &Options) -> Result<Prediction, Error> {
+pub fn predict(
+    model: &Model,
+    fit: &Fit,
+    until: Until,
+    integrator: &Options,
+) -> Result<Prediction, Error> {
     let until = match until {
         Until::Plane(c) => Until::Plane(c),
         Until::Time(t) => Until::Time(t),

@@ -53,7 +53,10 @@ pub fn validate_track(track: &[Observation]) -> Result<(), Error> {
         if i > 0 {
             let prev = track[i - 1].t;
             if o.t == prev {
-                return Err(Error::Duplicate { index: i, time: o.t });
+                return Err(Error::Duplicate {
+                    index: i,
+                    time: o.t,
+                });
             }
             if o.t < prev {
                 return Err(Error::Unsorted {

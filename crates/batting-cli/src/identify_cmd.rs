@@ -25,18 +25,31 @@ pub struct IdentifyArgs {
     /// table_restitution, table_friction, table_height. b_d and b_l (the spin-axis
     /// factor's terms) need flights of varied, known spin; they are 0 unless freed or set
     /// by --parameters.
-    #[arg(long, value_name = "LIST",
-          default_value = "a_d,a_l,table_restitution,table_friction,table_height")]
+    #[arg(
+        long,
+        value_name = "LIST",
+        default_value = "a_d,a_l,table_restitution,table_friction,table_height"
+    )]
     pub free: String,
     /// Starting values (a parameters file); the others parameters.md's.
     #[arg(long, value_name = "FILE")]
     pub parameters: Option<PathBuf>,
     /// Height of the table top in the tracks' frame, m: the start if table_height is free.
-    #[arg(long, value_name = "H", allow_negative_numbers = true, default_value_t = 0.0)]
+    #[arg(
+        long,
+        value_name = "H",
+        allow_negative_numbers = true,
+        default_value_t = 0.0
+    )]
     pub table_height: f64,
     /// σ of each position component's noise, m (its scale is re-estimated from the
     /// residuals for the intervals).
-    #[arg(long, value_name = "M", allow_negative_numbers = true, default_value_t = 0.002)]
+    #[arg(
+        long,
+        value_name = "M",
+        allow_negative_numbers = true,
+        default_value_t = 0.002
+    )]
     pub position_sigma: f64,
     /// σ of the spin prior per component, rad/s (mean 0).
     #[arg(long, value_name = "RAD_S", allow_negative_numbers = true,
@@ -90,7 +103,9 @@ pub fn run(a: &IdentifyArgs) -> Result<String, Failure> {
     let v = read_json(&a.file)?;
     let name = a.file.display().to_string();
     let Some(list) = v.get("tracks").and_then(Value::as_array) else {
-        return Err(Failure::usage(format!("{name}: expected {{\"tracks\": [...]}}")));
+        return Err(Failure::usage(format!(
+            "{name}: expected {{\"tracks\": [...]}}"
+        )));
     };
     if list.is_empty() || list.len() > ball_estimation::identify::MAX_TRACKS {
         return Err(Failure::usage(format!(
@@ -176,12 +191,25 @@ pub fn run(a: &IdentifyArgs) -> Result<String, Failure> {
         s.push('\n');
         return Ok(s);
     }
-    let mut s = format!("{} tracks, {} outer iterations, noise sigma {:.2} mm\n", slices.len(), all.iterations, all.noise_sigma * 1e3);
+    let mut s = format!(
+        "{} tracks, {} outer iterations, noise sigma {:.2} mm\n",
+        slices.len(),
+        all.iterations,
+        all.noise_sigma * 1e3
+    );
     let md = Model::new(Parameters::serra2016(), 0.0).parameter_vector();
     for (n, val, sig) in all.free_parameters() {
         let k = PARAMETER_NAMES.iter().position(|x| *x == n).unwrap_or(0);
-        let reference = if n == "table_height" { "(frame)".to_string() } else { format!("parameters.md {}", md[k]) };
-        s += &format!("{n:<18} {val:.4} ± {sig:.4} (95%: {:.4} .. {:.4})  {reference}\n", val - 1.96 * sig, val + 1.96 * sig);
+        let reference = if n == "table_height" {
+            "(frame)".to_string()
+        } else {
+            format!("parameters.md {}", md[k])
+        };
+        s += &format!(
+            "{n:<18} {val:.4} ± {sig:.4} (95%: {:.4} .. {:.4})  {reference}\n",
+            val - 1.96 * sig,
+            val + 1.96 * sig
+        );
     }
     if let Some(cv) = out.get("cross_validation") {
         s += &format!(

@@ -27,18 +27,33 @@ pub struct PredictArgs {
     #[arg(value_name = "TRACK.json")]
     pub file: PathBuf,
     /// Predict at this absolute time on the track's clock, s.
-    #[arg(long, value_name = "T", allow_negative_numbers = true,
-          required_unless_present = "plane", conflicts_with = "plane")]
+    #[arg(
+        long,
+        value_name = "T",
+        allow_negative_numbers = true,
+        required_unless_present = "plane",
+        conflicts_with = "plane"
+    )]
     pub until: Option<f64>,
     /// Predict where the ball first crosses the plane x = X, m (within 3 s).
     #[arg(long, value_name = "X", allow_negative_numbers = true)]
     pub plane: Option<f64>,
     /// `estimate` (default; with the prior of --spin-prior-mean/--spin-prior-sigma) or
     /// the known spin WX,WY,WZ in rad/s.
-    #[arg(long, value_name = "estimate|WX,WY,WZ", default_value = "estimate", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "estimate|WX,WY,WZ",
+        default_value = "estimate",
+        allow_hyphen_values = true
+    )]
     pub spin: String,
     /// Mean of the spin prior, rad/s.
-    #[arg(long, value_name = "WX,WY,WZ", default_value = "0,0,0", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "WX,WY,WZ",
+        default_value = "0,0,0",
+        allow_hyphen_values = true
+    )]
     pub spin_prior_mean: String,
     /// σ of the spin prior per component, rad/s.
     #[arg(long, value_name = "RAD_S", allow_negative_numbers = true,
@@ -49,14 +64,24 @@ pub struct PredictArgs {
     #[arg(long, value_name = "FILE")]
     pub parameters: Option<PathBuf>,
     /// Height of the table top in the track's frame, m (ours: 0).
-    #[arg(long, value_name = "H", allow_negative_numbers = true, default_value_t = 0.0)]
+    #[arg(
+        long,
+        value_name = "H",
+        allow_negative_numbers = true,
+        default_value_t = 0.0
+    )]
     pub table_height: f64,
     /// The table's footprint X0,Y0,X1,Y1, m; default: the whole plane z = H. No net and
     /// no table edge are modelled without it.
     #[arg(long, value_name = "X0,Y0,X1,Y1", allow_hyphen_values = true)]
     pub table: Option<String>,
     /// σ of each position component's measurement noise, m.
-    #[arg(long, value_name = "M", allow_negative_numbers = true, default_value_t = 0.002)]
+    #[arg(
+        long,
+        value_name = "M",
+        allow_negative_numbers = true,
+        default_value_t = 0.002
+    )]
     pub position_sigma: f64,
     /// Print JSON (one object on stdout) instead of the readable summary.
     #[arg(long)]
@@ -108,7 +133,9 @@ fn point(v: &Value, what: &str) -> Result<Vector3<f64>, Failure> {
             number(&a[1], what)?,
             number(&a[2], what)?,
         )),
-        _ => Err(Failure::usage(format!("{what}: expected [x, y, z], got {v}"))),
+        _ => Err(Failure::usage(format!(
+            "{what}: expected [x, y, z], got {v}"
+        ))),
     }
 }
 
@@ -203,14 +230,22 @@ pub fn read_parameters(path: Option<&Path>, mut p: Parameters) -> Result<Paramet
     let v = read_json(path)?;
     let name = path.display();
     let Some(obj) = v.as_object() else {
-        return Err(Failure::usage(format!("{name}: expected a JSON object of parameters")));
+        return Err(Failure::usage(format!(
+            "{name}: expected a JSON object of parameters"
+        )));
     };
     let obj = match obj.get("parameters").and_then(Value::as_object) {
         Some(inner) => inner,
         None => obj,
     };
     const IGNORED: [&str; 7] = [
-        "e_v", "e_r", "e_w", "paddle_radius", "epsilon", "delta", "paddle_decay_rate",
+        "e_v",
+        "e_r",
+        "e_w",
+        "paddle_radius",
+        "epsilon",
+        "delta",
+        "paddle_decay_rate",
     ];
     for (k, val) in obj {
         let x = number(val, &format!("{name}: {k}"))?;
@@ -285,7 +320,12 @@ fn output(f: &Fit, p: &Prediction) -> Value {
 fn text(v: &Value) -> String {
     let f = |k: &str| {
         v[k].as_array()
-            .map(|a| a.iter().map(|c| format!("{:.4}", c.as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>().join(", "))
+            .map(|a| {
+                a.iter()
+                    .map(|c| format!("{:.4}", c.as_f64().unwrap_or(f64::NAN)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
             .unwrap_or_default()
     };
     let mut s = format!(
@@ -297,21 +337,34 @@ fn text(v: &Value) -> String {
         f("velocity_sigma"),
         f("spin"),
         f("spin_sigma"),
-        if v["spin_estimated"].as_bool() == Some(true) { "  (estimated)" } else { "  (given)" }
+        if v["spin_estimated"].as_bool() == Some(true) {
+            "  (estimated)"
+        } else {
+            "  (given)"
+        }
     );
     for a in v["weak_spin_axes"].as_array().into_iter().flatten() {
         s += &format!(
             "weakly observable spin axis {} : sigma {:.1} rad/s stays at the prior's\n",
-            a["axis"], a["sigma"].as_f64().unwrap_or(f64::NAN)
+            a["axis"],
+            a["sigma"].as_f64().unwrap_or(f64::NAN)
         );
     }
     for b in v["bounces"].as_array().into_iter().flatten() {
-        s += &format!("bounce at t = {:.4} s, {} ({})\n", b["t"].as_f64().unwrap_or(f64::NAN), b["position"], b["regime"].as_str().unwrap_or(""));
+        s += &format!(
+            "bounce at t = {:.4} s, {} ({})\n",
+            b["t"].as_f64().unwrap_or(f64::NAN),
+            b["position"],
+            b["regime"].as_str().unwrap_or("")
+        );
     }
     let fit = &v["fit"];
     s += &format!(
         "fit: {} measurements used, rejected {}, RMS residual {:.2} mm, {} iterations\n",
-        fit["used"], v["rejected"], fit["position_rms"].as_f64().unwrap_or(f64::NAN) * 1e3, fit["iterations"]
+        fit["used"],
+        v["rejected"],
+        fit["position_rms"].as_f64().unwrap_or(f64::NAN) * 1e3,
+        fit["iterations"]
     );
     s
 }
