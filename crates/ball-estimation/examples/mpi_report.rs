@@ -219,5 +219,4 @@ fn main() {
         "\nParameters file (all tracks): {{\"a_d\": {:.4}, \"b_d\": {:.4}, \"a_l\": {:.4}, \"b_l\": {:.4}, \"table_restitution\": {:.4}, \"table_friction\": {:.4}}}",
         p.a_d, p.b_d, p.a_l, p.b_l, p.table_restitution, p.table_friction
     );
-    let _ = tracks.iter().map(|(id, _)| id).count();
 }

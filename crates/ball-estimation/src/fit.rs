@@ -146,7 +146,7 @@ impl FitOptions {
             Spin::Known(w) => check3("spin", &w)?,
         }
         for (name, v) in [("huber_k", self.huber_k), ("gate_k", self.gate_k)] {
-            if !(v > 0.0) {
+            if v.is_nan() || v <= 0.0 {
                 return Err(Error::InvalidInput {
                     name,
                     value: v,

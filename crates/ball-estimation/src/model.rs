@@ -249,7 +249,7 @@ pub fn spin_factor_gradient(
     let e2 = floor * floor * h2;
     let a = d * d + e2;
     let b = a + n;
-    if !(b > 0.0) || n == 0.0 {
+    if b.is_nan() || b <= 0.0 || n == 0.0 {
         // No sidespin or no horizontal speed: f = 1 on a neighbourhood's slice; ∂f/∂ω_z
         // = 0 at ω_z = 0 (n is quadratic in ω_z), ∂f/∂v = 0 (A = B).
         return (1.0, Vector3::zeros(), Vector3::zeros());
@@ -324,7 +324,7 @@ macro_rules! impl_sensitivity {
                     let sv = Vector3::new(y[c + 3], y[c + 4], y[c + 5]);
                     // Φ̇_p = Φ_v, Φ̇_v = ∂a/∂v Φ_v + ∂a/∂ω ∂ω/∂q + ∂a/∂q.
                     let mut out = dv * sv + dw * self.dspin.column(j);
-                    if j >= NX && j < NX + 4 {
+                    if (NX..NX + 4).contains(&j) {
                         out += dth.column(j - NX);
                     }
                     dy[c] = sv.x;

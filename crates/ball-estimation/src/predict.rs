@@ -133,9 +133,5 @@ pub fn predict(
     until: Until,
     integrator: &Options,
 ) -> Result<Prediction, Error> {
-    let until = match until {
-        Until::Plane(c) => Until::Plane(c),
-        Until::Time(t) => Until::Time(t),
-    };
     predict_state(model, fit.t0, &fit.x, &fit.covariance, until, integrator)
 }
