@@ -52,5 +52,5 @@ pub use flight::{Bounce, Bounces, MAX_BOUNCES};
 pub use identify::{Identification, IdentifyOptions, cross_validate, identify};
 pub use incremental::{Incremental, Update};
 pub use model::{Dynamics, Model, NP, PARAMETER_NAMES, Table};
-pub use predict::{MAX_HORIZON, Prediction, Until, predict, predict_state};
+pub use predict::{MAX_HORIZON, Prediction, Until, estimate_at, predict, predict_state};
 pub use track::{IndexSet, MAX_TRACK_LEN, Observation, validate_track};

@@ -135,3 +135,24 @@ pub fn predict(
 ) -> Result<Prediction, Error> {
     predict_state(model, fit.t0, &fit.x, &fit.covariance, until, integrator)
 }
+
+/// What the planner asks of a track: the state, spin and covariance at `t` (s, on the
+/// track's clock, not before its first measurement; usually the last measurement's time
+/// or the planning time), from a track in the planner's frame (table top `z = 0`, the
+/// table's footprint as given) under `spin` (a prior to estimate it, or a known spin):
+/// [`crate::fit()`] then [`predict()`]. No heap allocation.
+///
+/// # Errors
+/// Those of [`crate::fit()`] and [`predict()`].
+pub fn estimate_at(
+    model: &Model,
+    track: &[crate::track::Observation],
+    spin: crate::fit::Spin,
+    position_sigma: f64,
+    t: f64,
+) -> Result<(Prediction, Fit), Error> {
+    let opts = crate::fit::FitOptions::new(position_sigma, spin);
+    let f = crate::fit::fit(model, track, &opts)?;
+    let p = predict(model, &f, Until::Time(t), &opts.integrator)?;
+    Ok((p, f))
+}

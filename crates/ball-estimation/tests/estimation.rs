@@ -422,3 +422,32 @@ fn bad_input_is_typed() {
         .is_bad_input()
     );
 }
+
+/// The planner's entry point: state, spin and covariance at the last measurement, the
+/// position within 4σ of the truth there.
+#[test]
+fn estimate_at_the_last_measurement() {
+    let params = Parameters::serra2016();
+    let model = Model::new(params, 0.0);
+    let ball = serve(Vector3::new(0.0, 80.0, 10.0));
+    let times = uniform_times(200.0, 40);
+    let (exact, _) = true_track(&params, 0.0, &ball, &times);
+    let mut track = exact.clone();
+    add_noise(&mut track, SIGMA, &mut Rng::new(42));
+    let (p, f) = ball_estimation::estimate_at(
+        &model,
+        &track,
+        Spin::Estimate(SpinPrior::default()),
+        SIGMA,
+        times[39],
+    )
+    .unwrap();
+    assert!(f.spin_estimated && p.t == times[39]);
+    let s = p.position_sigma();
+    for i in 0..3 {
+        assert!(
+            (p.position()[i] - exact[39].position[i]).abs() < 4.0 * s[i],
+            "{i}"
+        );
+    }
+}

@@ -91,11 +91,23 @@ fn predict_prints_the_fixed_fields_and_is_right() {
             want[i]
         );
     }
-    // With the spin estimated and the table at z = 0 the same track bounces.
-    let (code, out, err) = batting(&["predict", "-", "--plane", "0.5", "--json"], &track);
+    // With the spin estimated and the table at z = 0 the same flight bounces (at
+    // t ≈ 0.43 s, x ≈ 0.35 m) before it crosses x = 0.
+    let (code, out, err) = batting(
+        &[
+            "predict",
+            "-",
+            "--plane",
+            "0",
+            "--parameters",
+            params.to_str().unwrap(),
+            "--json",
+        ],
+        &track,
+    );
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert!((v["position"][0].as_f64().unwrap() - 0.5).abs() < 1e-9);
+    assert!(v["position"][0].as_f64().unwrap().abs() < 1e-9, "{out}");
     assert_eq!(v["bounces"].as_array().unwrap().len(), 1, "{out}");
 }
 
