@@ -4,7 +4,7 @@
 //! `a_d`, `a_l`, `e_t`, `μ` and the table's height; `b_d`, `b_l` on request, where the
 //! spins vary), and per track its state and spin at its first measurement (nuisance,
 //! under the spin prior). The cost is the sum of the tracks' robust costs
-//! ([`crate::fit`]); it is minimised by variable projection: at each outer step every
+//! ([`crate::fit()`]); it is minimised by variable projection: at each outer step every
 //! track is fitted at the current parameters (warm-started), the parameters' Gauss–Newton
 //! matrix is reduced by the Schur complement over each track's 9 unknowns
 //!

@@ -6,12 +6,12 @@
 //! in Joseph form. An innovation whose Mahalanobis norm exceeds the gate is rejected (the
 //! state is still flown to its time). With `Q = 0` and the filter started from a batch
 //! fit of the first measurements, the filter is the recursive form of the batch
-//! least-squares problem: it equals [`crate::fit`] over all measurements up to the
+//! least-squares problem: it equals [`crate::fit()`] over all measurements up to the
 //! linearisation error (tests/incremental.rs measures it).
 //!
 //! A sliding window refitted at each measurement, warm-started from the previous fit
 //! flown on, was measured beside it (benches/estimation.rs, docs/PERFORMANCE.md): one
-//! refit is a full [`crate::fit`], many times the filter's update; the filter is kept.
+//! refit is a full [`crate::fit()`], many times the filter's update; the filter is kept.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use rk45::Options;

@@ -8,7 +8,7 @@
 //! parameters.md), beside `aero-solve`: that crate's track fit flies free flight only, with
 //! the spin given; this layer flies the hybrid flight (free flight and bounces) with the
 //! sensitivities of the state *and spin* at the track's first measurement (and, for
-//! identification, of the model's parameters), [`fit`]. Its acceleration Jacobians are
+//! identification, of the model's parameters), [`fit()`]. Its acceleration Jacobians are
 //! `aero-solve`'s `variational` ones with a smoothed spin-axis factor
 //! ([`model::spin_factor_gradient`]; a test checks them against `aero-solve`'s).
 //!
