@@ -41,7 +41,7 @@ fn requests() -> Vec<PlanRequest> {
     let mut serve = reference_scenario("paper-6-1.json");
     serve.ball.position = Some([2.5, 0.7, 0.3]);
     serve.ball.velocity = Some([-5.0, 0.2, -1.0]);
-    serve.ball.spin = [0.0, -30.0, 10.0];
+    serve.ball.spin = [0.0, -30.0, 10.0].into();
     serve.target.spin.y = 0.0;
     let mut plane = serve.clone();
     plane.impact = ImpactSpec::at_plane(-0.2, None);

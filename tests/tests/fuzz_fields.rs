@@ -69,7 +69,7 @@ fn serve(impact: ImpactSpec) -> Scenario {
     let mut s = reference_scenario("paper-6-1.json");
     s.ball.position = Some([2.5, 0.7, 0.3]);
     s.ball.velocity = Some([-5.0, 0.2, -1.0]);
-    s.ball.spin = [0.0, -30.0, 10.0];
+    s.ball.spin = [0.0, -30.0, 10.0].into();
     s.impact = impact;
     s.target.spin.y = 0.0;
     s
@@ -94,7 +94,7 @@ fn bases() -> Vec<Scenario> {
     let b = ball_dynamics::BallState::new(
         track.ball.position.unwrap().into(),
         track.ball.velocity.unwrap().into(),
-        track.ball.spin.into(),
+        track.ball.spin.known().unwrap().into(),
     );
     let params = ball_dynamics::Parameters::serra2016();
     let opts = ball_dynamics::FlightOptions::planning();

@@ -327,7 +327,8 @@ pub fn scenario_from_impact_state(
         ball: BallInput {
             position: Some(a(start.position)),
             velocity: Some(a(start.velocity)),
-            spin: a(start.spin),
+            spin: a(start.spin).into(),
+            spin_prior: None,
             track: None,
             position_sigma: None,
             velocity_sigma: None,

@@ -55,6 +55,41 @@ pub struct PlanOutput {
     /// Wall-clock time of each stage, µs (absent with `--no-timing`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing_us: Option<TimingOut>,
+    /// The incoming ball's estimate from its track, for a scenario whose spin is
+    /// `"estimate"` (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_estimate: Option<BallEstimateOut>,
+}
+
+/// The state and spin estimated from a track, at its last measurement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct BallEstimateOut {
+    /// When the estimate holds (the last measurement), s.
+    pub time: f64,
+    /// The estimated spin, rad/s (the ball's spin the plan uses).
+    pub spin: [f64; 3],
+    /// Its 1σ per component, rad/s.
+    pub spin_sigma: [f64; 3],
+    /// Spin directions the track leaves to the prior (their σ is at least half the
+    /// prior's): the component along the flight is the usual one.
+    pub weak_spin_axes: Vec<WeakAxisOut>,
+    /// The position's 1σ per component at `time`, m.
+    pub position_sigma: [f64; 3],
+    /// Measurements rejected as outliers.
+    pub rejected: usize,
+    /// Table bounces of the fitted flight within the track.
+    pub bounces: usize,
+    /// RMS of the accepted position residuals, m.
+    pub position_rms: f64,
+}
+
+/// A spin direction the data does not determine.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct WeakAxisOut {
+    /// Unit vector.
+    pub axis: [f64; 3],
+    /// Posterior σ along it, rad/s.
+    pub sigma: f64,
 }
 
 /// The ball at the impact.
@@ -346,6 +381,24 @@ impl PlanOutput {
                 reset_inverse: plan.timing.reset_inverse,
                 trajectory: plan.timing.trajectory,
                 total: plan.timing.total,
+            }),
+            ball_estimate: plan.ball_estimate.as_ref().map(|e| BallEstimateOut {
+                time: e.time,
+                spin: e.spin.into(),
+                spin_sigma: e.spin_sigma.into(),
+                weak_spin_axes: e
+                    .weak_spin_axes
+                    .iter()
+                    .flatten()
+                    .map(|(axis, sigma)| WeakAxisOut {
+                        axis: (*axis).into(),
+                        sigma: *sigma,
+                    })
+                    .collect(),
+                position_sigma: [0, 1, 2].map(|k| e.covariance[(k, k)].sqrt()),
+                rejected: e.rejected,
+                bounces: e.bounces,
+                position_rms: e.position_rms,
             }),
         };
         Ok(out)

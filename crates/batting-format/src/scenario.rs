@@ -11,6 +11,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use batting_planner::Error;
+use batting_planner::estimate::{MIN_SPIN_POINTS, MIN_SPIN_SPAN, SpinPrior};
 use batting_planner::impact::{DEFAULT_Z_MIN, ImpactSelection, PaddleLimits, Workspace};
 use batting_planner::limits::{HORIZON, MAX_DISTANCE, MAX_SPEED, MAX_SPIN};
 use batting_planner::params::PlannerParameters;
@@ -62,8 +63,14 @@ pub struct BallInput {
     /// Velocity at t = 0, m/s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity: Option<[f64; 3]>,
-    /// Spin, rad/s (constant in flight; known, not fitted).
-    pub spin: [f64; 3],
+    /// Spin, rad/s (constant in flight; known, not fitted), or `"estimate"` for a track:
+    /// the spin estimated with the state from the track's positions, through its table
+    /// bounces, under `spin_prior`.
+    pub spin: BallSpin,
+    /// The Gaussian prior of an estimated spin (only with `"spin": "estimate"`; default
+    /// mean 0, σ 150 rad/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spin_prior: Option<SpinPriorSpec>,
     /// Timestamped measurements of the ball before the impact (instead of position and
     /// velocity), oldest first.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -74,6 +81,52 @@ pub struct BallInput {
     /// Standard deviation of the track's velocity noise per component, m/s (default 0.05).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity_sigma: Option<f64>,
+}
+
+/// A ball's spin: known, or estimated from its track.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum BallSpin {
+    /// Known, rad/s.
+    Known([f64; 3]),
+    /// `"estimate"`.
+    Estimate(EstimateWord),
+}
+
+/// The word `"estimate"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum EstimateWord {
+    /// Estimate the spin from the track.
+    Estimate,
+}
+
+impl From<[f64; 3]> for BallSpin {
+    fn from(v: [f64; 3]) -> Self {
+        Self::Known(v)
+    }
+}
+
+impl BallSpin {
+    /// The known spin, rad/s (`None` for `"estimate"`).
+    pub fn known(&self) -> Option<[f64; 3]> {
+        match self {
+            Self::Known(v) => Some(*v),
+            Self::Estimate(_) => None,
+        }
+    }
+}
+
+/// The prior of an estimated spin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpinPriorSpec {
+    /// Mean, rad/s (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean: Option<[f64; 3]>,
+    /// Standard deviation per component, rad/s (> 0; default 150).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<f64>,
 }
 
 /// Default track position noise, m (a stereo high-speed camera; σ = 2 mm).
@@ -278,7 +331,53 @@ fn finite(x: f64, field: &'static str) -> Result<f64, Error> {
     }
 }
 
+/// A track from which the spin is to be estimated: at least `MIN_SPIN_POINTS` points over
+/// at least `MIN_SPIN_SPAN` s.
+fn check_estimable(points: &[aero_solve::Measurement]) -> Result<(), Error> {
+    let span = points[points.len() - 1].time - points[0].time;
+    if points.len() < MIN_SPIN_POINTS || span < MIN_SPIN_SPAN {
+        return Err(Error::InvalidField {
+            field: "ball.track",
+            reason: format!(
+                "has {} points over {span:.4} s; estimating the spin (\"spin\": \"estimate\") \
+                 takes at least {MIN_SPIN_POINTS} points over at least {MIN_SPIN_SPAN} s",
+                points.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
 impl Scenario {
+    /// The spin prior when the ball's spin is `"estimate"` (`None` for a known spin).
+    fn spin_prior(&self) -> Result<Option<SpinPrior>, Error> {
+        match (&self.ball.spin, &self.ball.spin_prior) {
+            (BallSpin::Known(_), None) => Ok(None),
+            (BallSpin::Known(_), Some(_)) => Err(Error::InvalidField {
+                field: "ball.spin_prior",
+                reason: "is only used with \"spin\": \"estimate\"".into(),
+            }),
+            (BallSpin::Estimate(_), prior) => {
+                let mut out = SpinPrior::default();
+                if let Some(p) = prior {
+                    if let Some(m) = &p.mean {
+                        out.mean = bounded3(m, "ball.spin_prior.mean", MAX_SPIN, "rad/s")?;
+                    }
+                    if let Some(s) = p.sigma {
+                        if !(s.is_finite() && s > 0.0 && s <= MAX_SPIN) {
+                            return Err(Error::InvalidField {
+                                field: "ball.spin_prior.sigma",
+                                reason: format!("{s} rad/s must be finite, > 0 and <= {MAX_SPIN}"),
+                            });
+                        }
+                        out.sigma = s;
+                    }
+                }
+                Ok(Some(out))
+            }
+        }
+    }
+
     /// Validates every field and builds the planner's request.
     pub fn to_request(&self) -> Result<PlanRequest, Error> {
         let mut params = PlannerParameters::serra2016();
@@ -287,8 +386,20 @@ impl Scenario {
         }
         params.validate()?;
 
-        let spin = bounded3(&self.ball.spin, "ball.spin", MAX_SPIN, "rad/s")?;
+        let spin_prior = self.spin_prior()?;
+        let spin = match self.ball.spin {
+            BallSpin::Known(v) => bounded3(&v, "ball.spin", MAX_SPIN, "rad/s")?,
+            BallSpin::Estimate(_) => Vector3::zeros(),
+        };
         let ball = match (&self.ball.position, &self.ball.velocity, &self.ball.track) {
+            (Some(_), Some(_), None) if spin_prior.is_some() => {
+                return Err(Error::InvalidField {
+                    field: "ball.spin",
+                    reason: "\"estimate\" needs a track (ball.track), not a state: a state's \
+                             spin is given as [x, y, z] rad/s"
+                        .into(),
+                });
+            }
             (Some(p), Some(v), None) => BallSource::State(ball_dynamics::BallState::new(
                 bounded3(p, "ball.position", MAX_DISTANCE, "m")?,
                 bounded3(v, "ball.velocity", MAX_SPEED, "m/s")?,
@@ -353,10 +464,14 @@ impl Scenario {
                         "ball.velocity_sigma",
                     )?,
                 );
+                if spin_prior.is_some() {
+                    check_estimable(&points)?;
+                }
                 BallSource::Track {
                     points,
                     spin,
                     sigmas,
+                    spin_prior,
                 }
             }
             _ => {

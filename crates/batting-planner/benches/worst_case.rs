@@ -87,7 +87,8 @@ fn physical_scenario(u: &[f64; 32]) -> Scenario {
         ball: BallInput {
             position: Some(position),
             velocity: Some(velocity),
-            spin: [spin.x, spin.y, spin.z],
+            spin: [spin.x, spin.y, spin.z].into(),
+            spin_prior: None,
             track: None,
             position_sigma: None,
             velocity_sigma: None,

@@ -68,7 +68,12 @@ pub enum Error {
     /// The forward or backward aerodynamic solution failed.
     #[error("aerodynamic solution: {0}")]
     Aero(#[from] aero_solve::Error),
+    /// The estimate of the ball's state and spin from a track failed to converge (its
+    /// bad-input errors become [`Error::InvalidField`] on `ball.track`).
+    #[error("ball estimation: {0}")]
+    Estimation(#[from] ball_estimation::Error),
     /// No paddle realises the wanted rebound.
+
     #[error("reset map: {0}")]
     Reset(#[from] reset_map::Error),
     /// The paddle trajectory could not be planned.

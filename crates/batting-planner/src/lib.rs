@@ -30,6 +30,7 @@
 
 pub mod contact;
 mod error;
+pub mod estimate;
 pub mod impact;
 pub mod layers;
 pub mod limits;

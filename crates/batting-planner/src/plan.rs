@@ -82,4 +82,6 @@ pub struct Plan {
     /// The incoming ball's state at the start of its known flight (t = 0 for a state,
     /// the last measurement's time for a track).
     pub ball_start: (f64, BallState),
+    /// For a track whose spin was estimated: the estimate (spin, its σ, the weak axes).
+    pub ball_estimate: Option<crate::estimate::BallEstimate>,
 }

@@ -14,7 +14,7 @@ use crate::plan::{ImpactPlan, PaddleAtImpact, Plan, StageTimes};
 use crate::request::PlanRequest;
 use crate::stages::{
     SEARCH_LANDING_TOLERANCE, Stroke, check_above_floor, check_plan, full_landing_tolerance,
-    known_ball, micros, objective_value, stroke,
+    known_ball_estimated, micros, objective_value, stroke,
 };
 use crate::{Error, impact};
 
@@ -33,7 +33,7 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
 
     // Forward solution, eq. (7): the ball's known start, then its state at the impact.
     let t0 = Instant::now();
-    let (ball_start, direct_impact) = known_ball(req)?;
+    let ((ball_start, direct_impact), ball_estimate) = known_ball_estimated(req)?;
     // The trajectory runs over [0, t_i − ε] and the ball is known from ball_start on.
     let earliest = ball_start.0.max(0.0) + p.epsilon;
     let horizon = match req.impact {
@@ -164,5 +164,6 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         checks,
         timing,
         ball_start,
+        ball_estimate,
     })
 }

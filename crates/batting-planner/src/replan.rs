@@ -419,6 +419,8 @@ impl Replanner {
                 total: micros(t_start),
             },
             ball_start,
+            // A replan reports no spin estimate (its ball is the caller's).
+            ball_estimate: None,
         };
         Ok(Replanned { plan, stats })
     }

@@ -90,12 +90,16 @@ pub fn orientation_from_rows(
 pub enum BallSource {
     /// Its state at t = 0.
     State(ball_dynamics::BallState),
-    /// A track (time-ordered, at most [`MAX_TRACK_LEN`] points) and the known spin.
+    /// A track (time-ordered, at most [`MAX_TRACK_LEN`] points) and the known spin, or a
+    /// prior for the spin to be estimated from the track.
     Track {
         /// The measurements.
         points: Vec<aero_solve::Measurement>,
-        /// Spin, rad/s.
+        /// Spin, rad/s (unused when `spin_prior` is given).
         spin: Vector3<f64>,
+        /// `Some`: the spin is estimated with the state from the track's positions, through
+        /// its table bounces, under this prior ([`crate::estimate`]); `None`: `spin` is known.
+        spin_prior: Option<ball_estimation::SpinPrior>,
         /// Measurement noise (position m, velocity m/s).
         sigmas: (f64, f64),
     },

@@ -383,6 +383,36 @@ pub(crate) fn objective_value(objective: Objective, stroke: &Stroke) -> Result<f
 pub(crate) fn known_ball(
     req: &PlanRequest,
 ) -> Result<((f64, BallState), Option<BallState>), Error> {
+    Ok(known_ball_estimated(req)?.0)
+}
+
+/// [`known_ball`] with, for a track whose spin is estimated (a spin prior given), the
+/// estimate ([`crate::estimate`]: state and spin at the last measurement, through the
+/// track's bounces).
+pub(crate) fn known_ball_estimated(
+    req: &PlanRequest,
+) -> Result<
+    (
+        ((f64, BallState), Option<BallState>),
+        Option<crate::estimate::BallEstimate>,
+    ),
+    Error,
+> {
+    let p = &req.params;
+    if let BallSource::Track {
+        points,
+        spin_prior: Some(prior),
+        sigmas,
+        ..
+    } = &req.ball
+    {
+        let (start, estimate) = crate::estimate::estimate_start(&p.ball, points, *prior, sigmas.0)?;
+        return Ok(((start, None), Some(estimate)));
+    }
+    Ok((known_ball_given(req)?, None))
+}
+
+fn known_ball_given(req: &PlanRequest) -> Result<((f64, BallState), Option<BallState>), Error> {
     let p = &req.params;
     Ok(match (&req.ball, req.impact) {
         (BallSource::State(s), _) => ((0.0, *s), None),
@@ -391,6 +421,7 @@ pub(crate) fn known_ball(
                 points,
                 spin,
                 sigmas,
+                ..
             },
             ImpactSelection::Time,
         ) => {
@@ -403,6 +434,7 @@ pub(crate) fn known_ball(
                 points,
                 spin,
                 sigmas,
+                ..
             },
             _,
         ) => (layers::fit_track(&p.ball, points, *spin, *sigmas)?, None),

@@ -281,6 +281,7 @@ fn truth_of(req: &PlanRequest) -> Result<(f64, BallState), Error> {
             points,
             spin,
             sigmas,
+            ..
         } => layers::fit_track(&req.params.ball, points, *spin, *sigmas),
     }
 }
