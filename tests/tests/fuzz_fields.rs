@@ -139,7 +139,13 @@ fn slots(s: &mut Scenario) -> Vec<&mut f64> {
     let b = &mut s.ball;
     v.extend(b.position.iter_mut().flatten());
     v.extend(b.velocity.iter_mut().flatten());
-    v.extend(b.spin.iter_mut());
+    if let batting_format::scenario::BallSpin::Known(w) = &mut b.spin {
+        v.extend(w.iter_mut());
+    }
+    if let Some(prior) = &mut b.spin_prior {
+        v.extend(prior.mean.iter_mut().flatten());
+        v.extend(prior.sigma.iter_mut());
+    }
     for p in b.track.iter_mut().flatten() {
         v.push(&mut p.t);
         v.extend(p.position.iter_mut());

@@ -96,6 +96,11 @@ pub struct RobustnessArgs {
     /// trial seeds for every rate.
     #[arg(long, value_name = "HZ[,HZ...]", value_delimiter = ',')]
     pub replan_rate: Vec<f64>,
+    /// With --replan-rate: the estimator estimates the spin with the state from each
+    /// window (prior 0 ± 150 rad/s) instead of knowing it; the rows are marked
+    /// "spin_estimated": true ("est. spin" in the table). Needs --startup ≥ 0.05 s of frames.
+    #[arg(long)]
+    pub estimate_spin: bool,
     /// With --replan-rate: the camera's measurement rate [Hz].
     #[arg(long, value_name = "HZ", default_value_t = 500.0)]
     pub camera_rate: f64,
@@ -127,6 +132,7 @@ fn replan_rows(
         position_sigma: a.camera_sigma,
         camera_rate_hz: a.camera_rate,
         startup: a.startup,
+        estimate_spin: a.estimate_spin,
         ..ReplanConfig::default()
     };
     let mut configs = vec![base];
@@ -202,6 +208,11 @@ fn replan_table(rows: &[replan_sim::ReplanRow]) -> String {
         let rate = r
             .replan_rate_hz
             .map_or_else(|| "single".to_owned(), |hz| format!("{hz} Hz"));
+        let rate = if r.spin_estimated {
+            format!("{rate} est.spin")
+        } else {
+            rate
+        };
         let _ = writeln!(
             t,
             "{:>12} {:>8} {:>8} {:>8} {:>6.1}% {:>6.1}% {:>8.1}% {:>13.2} ms {:>7}",

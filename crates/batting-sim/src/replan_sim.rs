@@ -81,6 +81,11 @@ pub struct ReplanConfig {
     pub replan_rate_hz: Option<f64>,
     /// Warm-start the replans. Default `true`.
     pub warm_start: bool,
+    /// Estimate the spin with the state from each window (`ball_estimation`'s fit through
+    /// bounces, prior 0 ± 150 rad/s; the window needs 8 points over 0.05 s) instead of
+    /// knowing it. Default `false`.
+    #[serde(default)]
+    pub estimate_spin: bool,
 }
 
 impl Default for ReplanConfig {
@@ -92,6 +97,7 @@ impl Default for ReplanConfig {
             startup: 0.05,
             replan_rate_hz: None,
             warm_start: true,
+            estimate_spin: false,
         }
     }
 }
@@ -372,7 +378,17 @@ pub fn run_trial_with_motion(
             }
             _ => None,
         };
-        let fit = layers::fit_track_from(&p.ball, window, spin, fit_sigmas, guess.as_ref());
+        let fit = if cfg.estimate_spin {
+            batting_planner::estimate::estimate_start(
+                &p.ball,
+                window,
+                batting_planner::estimate::SpinPrior::default(),
+                fit_sigmas.0,
+            )
+            .map(|(start, _)| start)
+        } else {
+            layers::fit_track_from(&p.ball, window, spin, fit_sigmas, guess.as_ref())
+        };
         estimation_us += t0.elapsed().as_secs_f64() * 1e6;
         let fit = fit?;
         previous = Some(fit);
@@ -487,6 +503,9 @@ pub struct Percentiles {
 pub struct ReplanRow {
     /// Replanning rate, Hz; `null`: the single plan from the first estimate.
     pub replan_rate_hz: Option<f64>,
+    /// Whether the estimator estimated the spin (absent: it knew it).
+    #[serde(default, skip_serializing_if = "core::ops::Not::not")]
+    pub spin_estimated: bool,
     /// Camera rate, Hz.
     pub camera_rate_hz: f64,
     /// Measurement noise per position component, m.
@@ -544,6 +563,7 @@ pub fn aggregate(cfg: &ReplanConfig, results: &[Result<TrialResult, Error>]) -> 
     let planning: f64 = ok.iter().map(|r| r.planning_us).sum();
     ReplanRow {
         replan_rate_hz: cfg.replan_rate_hz,
+        spin_estimated: cfg.estimate_spin,
         camera_rate_hz: cfg.camera_rate_hz,
         position_sigma_m: cfg.position_sigma,
         trials: n,
