@@ -386,18 +386,16 @@ pub(crate) fn known_ball(
     Ok(known_ball_estimated(req)?.0)
 }
 
+/// The ball's known start, its direct flight to t_i (if made) and its spin estimate (if any).
+pub(crate) type KnownBall = (
+    ((f64, BallState), Option<BallState>),
+    Option<crate::estimate::BallEstimate>,
+);
+
 /// [`known_ball`] with, for a track whose spin is estimated (a spin prior given), the
 /// estimate ([`crate::estimate`]: state and spin at the last measurement, through the
 /// track's bounces).
-pub(crate) fn known_ball_estimated(
-    req: &PlanRequest,
-) -> Result<
-    (
-        ((f64, BallState), Option<BallState>),
-        Option<crate::estimate::BallEstimate>,
-    ),
-    Error,
-> {
+pub(crate) fn known_ball_estimated(req: &PlanRequest) -> Result<KnownBall, Error> {
     let p = &req.params;
     if let BallSource::Track {
         points,
