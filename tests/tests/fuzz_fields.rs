@@ -69,7 +69,7 @@ fn serve(impact: ImpactSpec) -> Scenario {
     let mut s = reference_scenario("paper-6-1.json");
     s.ball.position = Some([2.5, 0.7, 0.3]);
     s.ball.velocity = Some([-5.0, 0.2, -1.0]);
-    s.ball.spin = [0.0, -30.0, 10.0];
+    s.ball.spin = [0.0, -30.0, 10.0].into();
     s.impact = impact;
     s.target.spin.y = 0.0;
     s
@@ -94,7 +94,7 @@ fn bases() -> Vec<Scenario> {
     let b = ball_dynamics::BallState::new(
         track.ball.position.unwrap().into(),
         track.ball.velocity.unwrap().into(),
-        track.ball.spin.into(),
+        track.ball.spin.known().unwrap().into(),
     );
     let params = ball_dynamics::Parameters::serra2016();
     let opts = ball_dynamics::FlightOptions::planning();
@@ -139,7 +139,13 @@ fn slots(s: &mut Scenario) -> Vec<&mut f64> {
     let b = &mut s.ball;
     v.extend(b.position.iter_mut().flatten());
     v.extend(b.velocity.iter_mut().flatten());
-    v.extend(b.spin.iter_mut());
+    if let batting_format::scenario::BallSpin::Known(w) = &mut b.spin {
+        v.extend(w.iter_mut());
+    }
+    if let Some(prior) = &mut b.spin_prior {
+        v.extend(prior.mean.iter_mut().flatten());
+        v.extend(prior.sigma.iter_mut());
+    }
     for p in b.track.iter_mut().flatten() {
         v.push(&mut p.t);
         v.extend(p.position.iter_mut());

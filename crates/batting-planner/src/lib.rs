@@ -31,6 +31,7 @@
 pub mod arm;
 pub mod contact;
 mod error;
+pub mod estimate;
 pub mod impact;
 pub mod layers;
 pub mod limits;

@@ -87,4 +87,6 @@ pub struct Plan {
     /// arm executes; `paddle` is then its forward kinematics at the impact and `motion` the
     /// SE(3) paddle plan it replaces (kept for comparison and for the early-contact check).
     pub joints: Option<JointPlan>,
+    /// For a track whose spin was estimated: the estimate (spin, its σ, the weak axes).
+    pub ball_estimate: Option<crate::estimate::BallEstimate>,
 }

@@ -330,6 +330,9 @@ pub fn plan_state(p: &Plan) -> Result<PlanState, String> {
     if p.joints.is_some() {
         return Err("a plan on a robot arm cannot be pickled: its joint plan refers to the loaded robot (plan it again from the scenario instead)".into());
     }
+    if p.ball_estimate.is_some() {
+        return Err("a plan from an estimated spin cannot be pickled yet: its estimate is not kept (plan it again from the scenario instead)".into());
+    }
     Ok(plan_state_free(p))
 }
 
@@ -408,6 +411,7 @@ pub fn plan_from_state(s: &PlanState) -> Plan {
             total: s.timing_us[4],
         },
         joints: None,
+        ball_estimate: None,
         ball_start: (
             s.ball_start_time,
             BallState::new(
