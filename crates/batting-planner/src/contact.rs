@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use rk45::{DenseSegment, Stepper};
 
 use crate::Error;
+use crate::golden;
 use crate::params::PlannerParameters;
 use crate::stroke::{PaddleMotion, PaddlePose};
 
@@ -376,34 +377,18 @@ impl Clearance {
     }
 }
 
-/// Golden-section minimisation of `f` on [a, b] to 1e-7 (units of t), bounded iterations.
+/// Golden-section minimisation of `f` on [a, b] until the bracket is narrower than 1e-7
+/// (units of t), at most 60 steps (each shrinks the bracket by 0.618: 60 take 2 ms to
+/// below 1e-14 s); a tie keeps the right sub-bracket.
 fn golden_min(
     f: &impl Fn(f64) -> Result<f64, Error>,
-    mut a: f64,
-    mut b: f64,
+    a: f64,
+    b: f64,
 ) -> Result<(f64, f64), Error> {
-    const INV_PHI: f64 = 0.618_033_988_749_894_8; // (√5 − 1) / 2
-    let mut c = b - INV_PHI * (b - a);
-    let mut d = a + INV_PHI * (b - a);
-    let (mut fc, mut fd) = (f(c)?, f(d)?);
-    // Each iteration shrinks the bracket by 0.618: 60 take 2 ms to below 1e-14 s.
-    for _ in 0..60 {
-        if (b - a).abs() < 1e-7 {
-            break;
-        }
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - INV_PHI * (b - a);
-            fc = f(c)?;
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + INV_PHI * (b - a);
-            fd = f(d)?;
-        }
-    }
-    Ok(if fc < fd { (c, fc) } else { (d, fd) })
+    let stop = golden::Stop {
+        // "Narrower than 1e-7": the largest width that stops is the float just below it.
+        tolerance: 1e-7f64.next_down(),
+        max_iterations: 60,
+    };
+    Ok(golden::minimize(f, a, b, stop, golden::Ties::Right)?.lower())
 }

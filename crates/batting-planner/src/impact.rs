@@ -30,12 +30,15 @@
 //! Paddle limits ([`PaddleLimits`]) are checked on the chosen plan's commanded motion
 //! ([`motion_peaks`]); a plan that exceeds one is [`Error::Infeasible`].
 
+use std::convert::Infallible;
+
 use ball_dynamics::BallState;
 use ball_dynamics::hybrid::{Bounce, Half, HybridPath, PathEnd};
 use nalgebra::Vector3;
 use rk45::Direction;
 
 use crate::Error;
+use crate::golden;
 pub use crate::outcome::{LimitedQuantity, UnreturnableReason};
 use crate::stroke::PaddleMotion;
 
@@ -358,43 +361,22 @@ pub fn select_in_workspace(
             .unwrap_or(UnreturnableReason::NotInWorkspace.into()));
     }
 
-    // Golden-section refinement over [left, right].
-    const INV_PHI: f64 = 0.618_033_988_749_894_8; // (√5 − 1) / 2
-    let (mut a, mut c) = (left, right);
-    if c - a > REFINE_TOLERANCE {
-        let mut x1 = c - INV_PHI * (c - a);
-        let mut x2 = a + INV_PHI * (c - a);
-        let mut f1 = ev.eval(x1);
-        let mut f2 = ev.eval(x2);
-        let mut keep = |t: f64, v: f64| {
+    // Golden-section refinement over [left, right], keeping the best of every time it
+    // evaluates. Each step shrinks the bracket by φ: a 10 ms bracket reaches 1 ms in 5; 40
+    // bound the loop regardless. A tie keeps the left sub-bracket.
+    if right - left > REFINE_TOLERANCE {
+        let stop = golden::Stop {
+            tolerance: REFINE_TOLERANCE,
+            max_iterations: 40,
+        };
+        let refine = |t: f64| -> Result<f64, Infallible> {
+            let v = ev.eval(t);
             if v < best_v {
                 (best_t, best_v) = (t, v);
             }
+            Ok(v)
         };
-        keep(x1, f1);
-        keep(x2, f2);
-        // Each step shrinks the bracket by φ: a 10 ms bracket reaches 1 ms in 5; 40 bound
-        // the loop regardless.
-        for _ in 0..40 {
-            if c - a <= REFINE_TOLERANCE {
-                break;
-            }
-            if f1 <= f2 {
-                c = x2;
-                x2 = x1;
-                f2 = f1;
-                x1 = c - INV_PHI * (c - a);
-                f1 = ev.eval(x1);
-                keep(x1, f1);
-            } else {
-                a = x1;
-                x1 = x2;
-                f1 = f2;
-                x2 = a + INV_PHI * (c - a);
-                f2 = ev.eval(x2);
-                keep(x2, f2);
-            }
-        }
+        let Ok(_) = golden::minimize(refine, left, right, stop, golden::Ties::Left);
     }
     Ok(WorkspaceChoice {
         time: best_t,
@@ -490,7 +472,6 @@ const PEAK_SAMPLES: usize = 64;
 /// The peak of `f` over [a, b]: the largest of `PEAK_SAMPLES + 1` evenly spaced samples, its
 /// neighbourhood refined by golden-section search to 1e-9 of the interval.
 fn peak_of(f: &impl Fn(f64) -> Result<f64, Error>, a: f64, b: f64) -> Result<Peak, Error> {
-    const INV_PHI: f64 = 0.618_033_988_749_894_8;
     let dt = (b - a) / PEAK_SAMPLES as f64;
     let at = |k: usize| {
         if k == PEAK_SAMPLES {
@@ -512,33 +493,19 @@ fn peak_of(f: &impl Fn(f64) -> Result<f64, Error>, a: f64, b: f64) -> Result<Pea
             k_best = k;
         }
     }
-    let (mut lo, mut hi) = (
+    let (lo, hi) = (
         at(k_best.saturating_sub(1)),
         at((k_best + 1).min(PEAK_SAMPLES)),
     );
-    let tol = 1e-9 * (b - a);
-    let mut x1 = hi - INV_PHI * (hi - lo);
-    let mut x2 = lo + INV_PHI * (hi - lo);
-    let (mut f1, mut f2) = (f(x1)?, f(x2)?);
-    // 0.618^50 ≈ 3e-11: enough to bring a two-sample bracket below the tolerance.
-    for _ in 0..50 {
-        if hi - lo <= tol {
-            break;
-        }
-        if f1 >= f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - INV_PHI * (hi - lo);
-            f1 = f(x1)?;
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + INV_PHI * (hi - lo);
-            f2 = f(x2)?;
-        }
-    }
+    // The peak is the minimum of −f (negation is exact, so a tie `f1 >= f2` keeps the left
+    // sub-bracket as `−f1 <= −f2` does); 0.618^50 ≈ 3e-11: enough to bring a two-sample
+    // bracket below the tolerance.
+    let stop = golden::Stop {
+        tolerance: 1e-9 * (b - a),
+        max_iterations: 50,
+    };
+    let r = golden::minimize(|t| f(t).map(|v| -v), lo, hi, stop, golden::Ties::Left)?;
+    let (x1, f1, x2, f2) = (r.x1, -r.f1, r.x2, -r.f2);
     for (t, v) in [(x1, f1), (x2, f2)] {
         if v > best.value {
             best = Peak { value: v, time: t };

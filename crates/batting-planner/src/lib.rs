@@ -31,6 +31,7 @@
 pub mod arm;
 pub mod contact;
 mod error;
+mod golden;
 pub mod estimate;
 pub mod impact;
 pub mod layers;
