@@ -9,46 +9,12 @@
 pub mod floats;
 pub mod physical;
 
-use std::path::PathBuf;
-
 use batting_format::Scenario;
-use serde_json::Value;
 
-/// `<repo>/../shared`, the project's read-only reference material.
-pub fn shared_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared")
-}
+/// The reference files and comparisons of every crate's tests.
+pub use test_support::{max_abs_diff, numbers, reference_json, reference_text, shared_dir};
 
-/// `<repo>/../shared/reference/<name>`, read as text; fails with the path on error.
-pub fn reference_text(name: &str) -> String {
-    let path = shared_dir().join("reference").join(name);
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()))
-}
-
-/// A reference JSON file.
-pub fn reference_json(name: &str) -> Value {
-    serde_json::from_str(&reference_text(name)).unwrap_or_else(|e| panic!("parsing {name}: {e}"))
-}
-
-/// A reference scenario.
+/// A reference scenario (JSON or TOML).
 pub fn reference_scenario(name: &str) -> Scenario {
-    Scenario::parse(&reference_text(name)).unwrap_or_else(|e| panic!("parsing {name}: {e}"))
-}
-
-/// A JSON array of numbers as a vector (nested arrays flattened, rows first).
-pub fn numbers(v: &Value) -> Vec<f64> {
-    match v {
-        Value::Array(a) => a.iter().flat_map(numbers).collect(),
-        Value::Number(n) => vec![n.as_f64().unwrap_or(f64::NAN)],
-        other => panic!("expected numbers, found {other}"),
-    }
-}
-
-/// Largest |a_k − b_k|; panics if the lengths differ.
-pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len(), "length mismatch");
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+    test_support::reference_parsed(name, Scenario::parse)
 }

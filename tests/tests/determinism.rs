@@ -18,20 +18,7 @@ use batting_sim::simulate;
 use e2e_tests::physical::{UNIFORMS, physical_scenario};
 use e2e_tests::reference_scenario;
 use nalgebra::Vector3;
-
-/// SplitMix64, for the physical scenarios' uniforms.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use test_support::SplitMix64;
 
 fn requests() -> Vec<PlanRequest> {
     let mut scenarios: Vec<Scenario> = vec![
@@ -53,7 +40,7 @@ fn requests() -> Vec<PlanRequest> {
     });
     scenarios.push(plane);
     scenarios.push(ws);
-    let mut rng = SplitMix(0xde7e_2016);
+    let mut rng = SplitMix64::new(0xde7e_2016);
     for _ in 0..24 {
         let mut u = [0.0; UNIFORMS];
         u.iter_mut().for_each(|x| *x = rng.uniform());
@@ -128,7 +115,7 @@ fn batch_records_are_identical_on_any_thread_count() {
         x: -0.2,
         z_min: 0.0,
     });
-    let mut rng = SplitMix(0x000b_a7c4);
+    let mut rng = SplitMix64::new(0x000b_a7c4);
     // Serve-like balls over the opponent's half, spread around the impact tests' serve.
     let records: Vec<BallRecord> = (0..32)
         .map(|i| {

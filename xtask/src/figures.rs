@@ -15,8 +15,8 @@ use batting_figures as figures;
 use batting_figures::FigureSpec;
 use batting_format::Scenario;
 use batting_planner::PlannerParameters;
-use nalgebra::Vector3;
-use serde::Deserialize;
+
+use crate::{PaperTables, impact_state};
 
 /// Usage of the task.
 pub const USAGE: &str = "usage: cargo xtask figures --out DIR
@@ -25,30 +25,6 @@ Writes fig3a_sec6_1_paths.svg, fig3b_sec6_1_paddle.svg and, for N = 4, 5, 6 and 
 backspin, topspin, sidespin, figNa_CASE_paths.svg, figNb_CASE_ball_xyz.svg and
 figNc_CASE_paddle.svg. The reference files are read from <repo>/../shared/reference
 (override: BATTING_SHARED_DIR).";
-
-#[derive(Deserialize)]
-struct Tables {
-    protocol: Protocol,
-    cases: Vec<Case>,
-}
-
-#[derive(Deserialize)]
-struct Protocol {
-    impact_position_ball_and_paddle: [f64; 3],
-    impact_time: f64,
-    target_position: [f64; 3],
-    flight_time_after_impact: f64,
-    epsilon: f64,
-}
-
-#[derive(Deserialize)]
-struct Case {
-    name: String,
-    table: u32,
-    ball_velocity_before: [f64; 3],
-    ball_spin_before: [f64; 3],
-    spin_after_yz: [f64; 2],
-}
 
 fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
@@ -103,7 +79,7 @@ pub fn write_all(reference: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     );
 
     let path = reference.join("paper-tables.json");
-    let tables: Tables = serde_json::from_str(&read(&path)?)
+    let tables: PaperTables = serde_json::from_str(&read(&path)?)
         .with_context(|| format!("parsing {}", path.display()))?;
     let pr = &tables.protocol;
     let epsilon = PlannerParameters::serra2016().epsilon;
@@ -115,16 +91,8 @@ pub fn write_all(reference: &Path, out_dir: &Path) -> Result<Vec<PathBuf>> {
     }
     for (k, case) in tables.cases.iter().enumerate() {
         let figure = 4 + k as u32;
-        let scenario = figures::scenario_from_impact_state(
-            Vector3::from(pr.impact_position_ball_and_paddle),
-            Vector3::from(case.ball_velocity_before),
-            Vector3::from(case.ball_spin_before),
-            pr.impact_time,
-            Vector3::from(pr.target_position),
-            pr.flight_time_after_impact,
-            (case.spin_after_yz[0], case.spin_after_yz[1]),
-        )
-        .with_context(|| format!("case {}", case.name))?;
+        let scenario = Scenario::from_impact_state(&impact_state(pr, case))
+            .with_context(|| format!("case {}", case.name))?;
         let title = format!(
             "comparative case {}, {} (Table {})",
             k + 1,

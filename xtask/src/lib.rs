@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use batting_format::Scenario;
+use batting_format::impact_state::ImpactState;
 use batting_planner::request::{BackwardMethod, ContactModel};
 use batting_planner::{Plan, PlanRequest, PlannerParameters, plan};
 use batting_sim::simulate;
@@ -246,32 +247,33 @@ fn example_6_1(reference: &Path) -> Result<Example61> {
 // ---------------------------------------------------------------------------------------
 // Sec. 6.2, Tables 3-5
 
+/// `paper-tables.json`: the protocol of Sec. 6.2 and its three cases.
 #[derive(Debug, Deserialize)]
-struct PaperTables {
-    protocol: Protocol,
-    cases: Vec<PaperCase>,
+pub(crate) struct PaperTables {
+    pub(crate) protocol: Protocol,
+    pub(crate) cases: Vec<PaperCase>,
 }
 
 #[derive(Debug, Deserialize)]
-struct Protocol {
-    impact_position_ball_and_paddle: [f64; 3],
-    impact_time: f64,
-    target_position: [f64; 3],
-    flight_time_after_impact: f64,
-    epsilon: f64,
+pub(crate) struct Protocol {
+    pub(crate) impact_position_ball_and_paddle: [f64; 3],
+    pub(crate) impact_time: f64,
+    pub(crate) target_position: [f64; 3],
+    pub(crate) flight_time_after_impact: f64,
+    pub(crate) epsilon: f64,
 }
 
 #[derive(Debug, Deserialize)]
-struct PaperCase {
-    name: String,
-    table: u32,
-    ball_velocity_before: [f64; 3],
-    ball_spin_before: [f64; 3],
-    spin_after_yz: [f64; 2],
+pub(crate) struct PaperCase {
+    pub(crate) name: String,
+    pub(crate) table: u32,
+    pub(crate) ball_velocity_before: [f64; 3],
+    pub(crate) ball_spin_before: [f64; 3],
+    pub(crate) spin_after_yz: [f64; 2],
     #[serde(rename = "A")]
-    a: Row,
+    pub(crate) a: Row,
     #[serde(rename = "B")]
-    b: Row,
+    pub(crate) b: Row,
 }
 
 /// The paper's rows A and B of one table.
@@ -340,32 +342,20 @@ fn case_scenario(protocol: &Protocol, case: &PaperCase) -> Result<Scenario> {
             params.epsilon
         );
     }
-    let at_impact = ball_dynamics::BallState::new(
-        Vector3::from(protocol.impact_position_ball_and_paddle),
-        Vector3::from(case.ball_velocity_before),
-        Vector3::from(case.ball_spin_before),
-    );
-    let (start, _) = ball_dynamics::propagate(
-        &params.ball,
-        &at_impact,
-        -protocol.impact_time,
-        &ball_dynamics::FlightOptions::planning(),
-    )?;
-    // Built from JSON, so that fields the scenario gains later keep their defaults.
-    let json = serde_json::json!({
-        "ball": {
-            "position": v3(&start.position),
-            "velocity": v3(&start.velocity),
-            "spin": v3(&start.spin),
-        },
-        "impact": { "time": protocol.impact_time },
-        "target": {
-            "position": protocol.target_position,
-            "flight_time": protocol.flight_time_after_impact,
-            "spin": { "y": case.spin_after_yz[0], "z": case.spin_after_yz[1] },
-        },
-    });
-    Ok(Scenario::from_json(&json.to_string())?)
+    Ok(Scenario::from_impact_state(&impact_state(protocol, case))?)
+}
+
+/// One table case's impact state and wanted return, as `paper-tables.json` gives them.
+pub(crate) fn impact_state(protocol: &Protocol, case: &PaperCase) -> ImpactState {
+    ImpactState {
+        impact_position: Vector3::from(protocol.impact_position_ball_and_paddle),
+        velocity_before: Vector3::from(case.ball_velocity_before),
+        spin_before: Vector3::from(case.ball_spin_before),
+        impact_time: protocol.impact_time,
+        target: Vector3::from(protocol.target_position),
+        flight_time: protocol.flight_time_after_impact,
+        spin_after_yz: (case.spin_after_yz[0], case.spin_after_yz[1]),
+    }
 }
 
 fn row(

@@ -699,26 +699,16 @@ mod tests {
     /// Rows of the whitened problem: `K` rows of `J` (6 columns) and of `r`.
     const K: usize = 93;
 
-    /// A deterministic pseudo-random number in [−1, 1) (SplitMix64).
-    fn uniform(state: &mut u64) -> f64 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-
     /// A near-exact track: `r = J δ + e` with `e ⊥ range(J)` and `‖e‖ = 1e-10 ‖J δ‖`, the
     /// situation of a fit one small step from the solution of an almost noise-free track.
     /// The row-by-row QR gives `ρ = ‖e‖` to round-off; `(‖r‖² − ‖Qᵀ r‖²)^{1/2}` would
     /// not (its absolute error is ≈ `√ε ‖r‖` ≈ 1e-7 here, a thousand times `ρ`).
     #[test]
     fn orthogonal_residual_of_a_near_exact_track_is_computed_not_cancelled() {
-        let mut seed = 0x7261_636b;
-        let j = SMatrix::<f64, K, 6>::from_fn(|_, _| uniform(&mut seed));
-        let v = SMatrix::<f64, K, 1>::from_fn(|_, _| uniform(&mut seed));
-        let delta = Vector6::from_fn(|_, _| uniform(&mut seed));
+        let mut rng = test_support::SplitMix64::new(0x7261_636b);
+        let j = SMatrix::<f64, K, 6>::from_fn(|_, _| rng.uniform_in(-1.0, 1.0));
+        let v = SMatrix::<f64, K, 1>::from_fn(|_, _| rng.uniform_in(-1.0, 1.0));
+        let delta = Vector6::from_fn(|_, _| rng.uniform_in(-1.0, 1.0));
         // e = v − J (JᵀJ)⁻¹ Jᵀ v, orthogonal to range(J) to ≈ ε ‖v‖ cond(J) before scaling.
         let coef = (j.transpose() * j)
             .cholesky()

@@ -9,7 +9,7 @@ use aero_solve::{
     Error, MAX_TRACK_LEN, Measurement, TrackOptions, fit_track, forward, forward_from_state,
 };
 use ball_dynamics::{BallState, Parameters};
-use common::SplitMix;
+use common::SplitMix64;
 use nalgebra::{Matrix6, Vector3};
 
 /// The seed paper's Sec. 6.1 incoming ball (topspin, no sidespin).
@@ -136,7 +136,7 @@ fn noisy_track_reaches_the_cramer_rao_accuracy() {
     ] {
         let samples: Vec<BallState> = (0..=30).map(|k| truth(&s0, 0.01 * k as f64)).collect();
         let at_impact = truth(&s0, 0.5);
-        let mut rng = SplitMix(20160);
+        let mut rng = SplitMix64::new(20160);
         let mut sq = [0.0f64; 6];
         let mut cov_mean = Matrix6::zeros();
         let mut chi2 = 0.0;
@@ -280,7 +280,7 @@ fn bad_tracks_are_typed_errors() {
 }
 
 /// A noisy position track (σ = 2 mm) of `s0` every 2 ms over `[t0, t1]`.
-fn noisy_track(s0: &BallState, t0: f64, t1: f64, rng: &mut SplitMix) -> Vec<Measurement> {
+fn noisy_track(s0: &BallState, t0: f64, t1: f64, rng: &mut SplitMix64) -> Vec<Measurement> {
     let n = ((t1 - t0) / 2e-3).round() as usize;
     (0..=n)
         .map(|k| {
@@ -298,7 +298,7 @@ fn a_warm_start_converges_to_the_cold_fit_with_less_work() {
     // the warm start. Both iterations stop at the 1e-10 relative tolerance on the state, so
     // the two fits agree to ≈ 1e-10 × the state's size (≈ 1e-9 m, 1e-8 m/s here).
     let params = Parameters::serra2016();
-    let mut rng = SplitMix(7);
+    let mut rng = SplitMix64::new(7);
     for s0 in [sec_6_1_ball(), sidespin_ball()] {
         let track = noisy_track(&s0, 0.0, 0.102, &mut rng);
         let (older, newer) = (&track[..track.len() - 1], &track[1..]);

@@ -1,23 +1,6 @@
 //! The seed paper's Sec. 6.1 forward prediction.
 use ball_dynamics::{BallState, FlightOptions, Parameters, propagate};
-use nalgebra::Vector3;
-
-fn shared(name: &str) -> serde_json::Value {
-    let path = format!(
-        "{}/../../../shared/reference/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap()
-}
-
-fn vec3(v: &serde_json::Value) -> Vector3<f64> {
-    Vector3::new(
-        v[0].as_f64().unwrap(),
-        v[1].as_f64().unwrap(),
-        v[2].as_f64().unwrap(),
-    )
-}
+use test_support::{reference_json as shared, vec3};
 
 #[test]
 fn forward_prediction_matches_printed_impact_state() {

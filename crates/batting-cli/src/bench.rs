@@ -94,16 +94,11 @@ pub fn median(xs: &mut [f64]) -> f64 {
     }
 }
 
-/// The nearest-rank percentile: the smallest value with at least a fraction `q` of the
-/// values at or below it; 0 for no values.
+/// The nearest-rank percentile of `xs` (sorted here; [`batting_sim::stats::nearest_rank`]);
+/// 0 for no values.
 pub fn percentile_nearest_rank(xs: &mut [f64], q: f64) -> f64 {
     xs.sort_by(f64::total_cmp);
-    let n = xs.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let rank = (q * n as f64).ceil() as usize;
-    xs[rank.clamp(1, n) - 1]
+    batting_sim::stats::nearest_rank(xs, q).unwrap_or(0.0)
 }
 
 #[cfg(test)]

@@ -18,27 +18,10 @@ use std::process::{Command, Stdio};
 
 use common::{Run, reference, temp_file};
 use serde_json::Value;
+use test_support::SplitMix64;
 
 /// Number of random cases (each one run of the binary).
 const CASES: usize = 300;
-
-/// SplitMix64 (Steele, Lea & Flood 2014): a fixed, tiny, well-mixed stream.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in 0..n (n > 0; the modulo bias is irrelevant here).
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
 
 const PAPER_TOML: &str = "[ball]\nposition = [1.2, 0.7, 0.9]\nvelocity = [-3.0, 0.2, 1.5]\n\
 spin = [0.0, 150.0, 0.0]\n[impact]\ntime = 0.5\n[target]\nposition = [1.9, 0.8, 0.02]\n\
@@ -81,7 +64,7 @@ const TOKENS: &[&str] = &[
 
 /// The reference texts, edited 1-4 times (truncation, deletion, random bytes, a token,
 /// duplication, one byte overwritten).
-fn mutated(rng: &mut SplitMix, texts: &[String]) -> Vec<u8> {
+fn mutated(rng: &mut SplitMix64, texts: &[String]) -> Vec<u8> {
     let mut b = texts[rng.below(texts.len())].as_bytes().to_vec();
     for _ in 0..1 + rng.below(4) {
         let n = b.len().max(1);
@@ -93,7 +76,7 @@ fn mutated(rng: &mut SplitMix, texts: &[String]) -> Vec<u8> {
                 b.drain(a..end);
             }
             2 => {
-                let bytes: Vec<u8> = (0..rng.below(8)).map(|_| rng.next() as u8).collect();
+                let bytes: Vec<u8> = (0..rng.below(8)).map(|_| rng.next_u64() as u8).collect();
                 b.splice(a..a, bytes);
             }
             3 => {
@@ -108,7 +91,7 @@ fn mutated(rng: &mut SplitMix, texts: &[String]) -> Vec<u8> {
             _ => {
                 if !b.is_empty() {
                     let k = rng.below(b.len());
-                    b[k] = rng.next() as u8;
+                    b[k] = rng.next_u64() as u8;
                 }
             }
         }
@@ -116,12 +99,12 @@ fn mutated(rng: &mut SplitMix, texts: &[String]) -> Vec<u8> {
     b
 }
 
-fn random_bytes(rng: &mut SplitMix) -> Vec<u8> {
+fn random_bytes(rng: &mut SplitMix64) -> Vec<u8> {
     let len = rng.below(600);
     let printable = rng.below(2) == 0;
     (0..len)
         .map(|_| {
-            let x = rng.next() as u8;
+            let x = rng.next_u64() as u8;
             if printable { 0x20 + x % 0x5f } else { x }
         })
         .collect()
@@ -226,7 +209,7 @@ fn arbitrary_files_keep_the_output_contract() {
         std::fs::read_to_string(reference("moving-paddle-example.json")).unwrap(),
         PAPER_TOML.to_owned(),
     ];
-    let mut rng = SplitMix(0x5eed_2016);
+    let mut rng = SplitMix64::new(0x5eed_2016);
     let dir = std::env::temp_dir().join(format!("batting-cli-fuzz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (mut ran, mut ok, mut failures) = (0, 0, Vec::new());

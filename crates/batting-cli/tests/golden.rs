@@ -26,9 +26,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn shared(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared")
-        .join(rel)
+    test_support::shared_dir().join(rel)
 }
 
 fn golden(name: &str) -> String {

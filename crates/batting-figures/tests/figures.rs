@@ -2,17 +2,16 @@
 //! XML, and checked for its title, legend and series; the data behind the panels is checked
 //! against the plan and the simulation it is drawn from.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
 use batting_figures as figures;
 use batting_figures::{BatchPoint, FigureError, FigureSpec, StrokeRun, paddle_history};
+use batting_format::impact_state::ImpactState;
 use batting_format::{Scenario, output};
 use batting_planner::request::BackwardMethod;
 use batting_sim::simulate::Outcome;
-use common::*;
 use nalgebra::Vector3;
+use test_support::{reference_json, reference_parsed, vec3};
 
 /// A fresh folder under the system's temporary directory, unique to this test.
 fn temp_dir(name: &str) -> PathBuf {
@@ -75,22 +74,22 @@ fn file_names(paths: &[PathBuf]) -> Vec<String> {
 
 /// The backspin case of Sec. 6.2 (Table 3), from its impact state.
 fn backspin() -> Scenario {
-    let t = shared("paper-tables.json");
+    let t = reference_json("paper-tables.json");
     let pr = &t["protocol"];
     let c = &t["cases"][0];
     assert_eq!(c["name"], "backspin");
-    figures::scenario_from_impact_state(
-        vec3(&pr["impact_position_ball_and_paddle"]),
-        vec3(&c["ball_velocity_before"]),
-        vec3(&c["ball_spin_before"]),
-        pr["impact_time"].as_f64().unwrap(),
-        vec3(&pr["target_position"]),
-        pr["flight_time_after_impact"].as_f64().unwrap(),
-        (
+    Scenario::from_impact_state(&ImpactState {
+        impact_position: vec3(&pr["impact_position_ball_and_paddle"]),
+        velocity_before: vec3(&c["ball_velocity_before"]),
+        spin_before: vec3(&c["ball_spin_before"]),
+        impact_time: pr["impact_time"].as_f64().unwrap(),
+        target: vec3(&pr["target_position"]),
+        flight_time: pr["flight_time_after_impact"].as_f64().unwrap(),
+        spin_after_yz: (
             c["spin_after_yz"][0].as_f64().unwrap(),
             c["spin_after_yz"][1].as_f64().unwrap(),
         ),
-    )
+    })
     .unwrap()
 }
 
@@ -103,7 +102,12 @@ fn sec_6_1_figures_are_well_formed_and_complete() {
         paper_figure: Some(3),
         compare_methods: false,
     };
-    let written = figures::write_figures(&scenario("paper-6-1.json"), &spec, &dir).unwrap();
+    let written = figures::write_figures(
+        &reference_parsed("paper-6-1.json", Scenario::from_json),
+        &spec,
+        &dir,
+    )
+    .unwrap();
     assert_eq!(
         file_names(&written),
         ["fig3a_sec6_1_paths.svg", "fig3b_sec6_1_paddle.svg"]
@@ -203,7 +207,7 @@ fn comparative_case_figures_have_all_three_panels() {
 
 #[test]
 fn plotted_ball_meets_the_simulated_contact_and_landing() {
-    let run = StrokeRun::new(&scenario("paper-6-1.json")).unwrap();
+    let run = StrokeRun::new(&reference_parsed("paper-6-1.json", Scenario::from_json)).unwrap();
     let trace = run.ball_samples().unwrap();
     let ball = &trace.samples;
     let k = trace.contact.expect("the Sec. 6.1 stroke is returned");
@@ -228,7 +232,7 @@ fn plotted_ball_meets_the_simulated_contact_and_landing() {
 
 #[test]
 fn paddle_history_matches_the_plan() {
-    let run = StrokeRun::new(&scenario("paper-6-1.json")).unwrap();
+    let run = StrokeRun::new(&reference_parsed("paper-6-1.json", Scenario::from_json)).unwrap();
     let h = paddle_history(&run.plan).unwrap();
     let m = &run.plan.motion;
     assert_eq!(h.time[0], 0.0);
@@ -287,7 +291,7 @@ fn plot_of_any_scenario_uses_its_slug() {
         paper_figure: None,
         compare_methods: true,
     };
-    let mut s = scenario("paper-6-1.json");
+    let mut s = reference_parsed("paper-6-1.json", Scenario::from_json);
     s.method = Some(BackwardMethod::Liu);
     let written = figures::write_figures(&s, &spec, &dir).unwrap();
     assert_eq!(
@@ -314,7 +318,12 @@ fn bad_slug_is_rejected_before_anything_is_written() {
         paper_figure: None,
         compare_methods: false,
     };
-    let e = figures::write_figures(&scenario("paper-6-1.json"), &spec, &dir).unwrap_err();
+    let e = figures::write_figures(
+        &reference_parsed("paper-6-1.json", Scenario::from_json),
+        &spec,
+        &dir,
+    )
+    .unwrap_err();
     assert!(
         matches!(
             e,

@@ -13,6 +13,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod impact_state;
 pub mod output;
 pub mod overrides;
 pub mod robot;

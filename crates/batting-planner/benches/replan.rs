@@ -28,12 +28,9 @@ use nalgebra::Vector3;
 static ALLOC: divan::AllocProfiler = divan::AllocProfiler::system();
 
 fn request() -> PlanRequest {
-    let path = format!(
-        "{}/../../../shared/reference/paper-6-1.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    Scenario::from_json(&text).unwrap().to_request().unwrap()
+    test_support::reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap()
 }
 
 /// A replan at `t_now` from the first plan: everything `Replanner::replan` computes before

@@ -22,20 +22,7 @@ use batting_format::Scenario;
 use batting_format::scenario::{BallInput, ImpactSpec, PaddleInput, SpinYz, TargetSpec};
 use batting_planner::plan;
 use nalgebra::{Rotation3, Unit, Vector3};
-
-/// SplitMix64 (Steele, Lea & Flood 2014).
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use test_support::SplitMix64;
 
 fn lerp(a: f64, b: f64, u: f64) -> f64 {
     a + (b - a) * u
@@ -137,7 +124,7 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(10_000);
-    let mut rng = SplitMix(0x0057_2016);
+    let mut rng = SplitMix64::new(0x0057_2016);
     let scenarios: Vec<Scenario> = (0..n)
         .map(|_| {
             let mut u = [0.0; 32];

@@ -380,11 +380,7 @@ impl Clearance {
 /// Golden-section minimisation of `f` on [a, b] until the bracket is narrower than 1e-7
 /// (units of t), at most 60 steps (each shrinks the bracket by 0.618: 60 take 2 ms to
 /// below 1e-14 s); a tie keeps the right sub-bracket.
-fn golden_min(
-    f: &impl Fn(f64) -> Result<f64, Error>,
-    a: f64,
-    b: f64,
-) -> Result<(f64, f64), Error> {
+fn golden_min(f: &impl Fn(f64) -> Result<f64, Error>, a: f64, b: f64) -> Result<(f64, f64), Error> {
     let stop = golden::Stop {
         // "Narrower than 1e-7": the largest width that stops is the float just below it.
         tolerance: 1e-7f64.next_down(),

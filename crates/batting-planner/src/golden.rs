@@ -108,8 +108,14 @@ mod tests {
     #[test]
     fn finds_the_minimum_of_a_parabola() {
         // (x − 0.3)² on [0, 1]: the minimum is 0.3; the bracket shrinks to 1e-10.
-        let r = minimize(|x| Ok::<_, ()>((x - 0.3) * (x - 0.3)), 0.0, 1.0, STOP, Ties::Left)
-            .unwrap();
+        let r = minimize(
+            |x| Ok::<_, ()>((x - 0.3) * (x - 0.3)),
+            0.0,
+            1.0,
+            STOP,
+            Ties::Left,
+        )
+        .unwrap();
         let (x, v) = r.lower();
         assert!((x - 0.3).abs() < 1e-10, "x = {x}");
         assert!(v < 1e-20);

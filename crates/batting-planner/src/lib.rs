@@ -31,8 +31,8 @@
 pub mod arm;
 pub mod contact;
 mod error;
-mod golden;
 pub mod estimate;
+mod golden;
 pub mod impact;
 pub mod layers;
 pub mod limits;

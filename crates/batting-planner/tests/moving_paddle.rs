@@ -1,15 +1,17 @@
 //! The whole pipeline, BVP included, against an independent SciPy implementation
 //! (../shared/reference/moving-paddle-example-expected.json: DOP853 at rtol 1e-12, MINPACK LM,
 //! shooting on SO(3)).
-mod common;
+use batting_format::Scenario;
 use batting_planner::plan;
-use common::*;
+use test_support::{reference_json, reference_parsed, vec3};
 
 #[test]
 fn plan_matches_the_independent_reference() {
-    let req = scenario("moving-paddle-example.json").to_request().unwrap();
+    let req = reference_parsed("moving-paddle-example.json", Scenario::from_json)
+        .to_request()
+        .unwrap();
     let plan = plan(&req).unwrap();
-    let e = shared("moving-paddle-example-expected.json");
+    let e = reference_json("moving-paddle-example-expected.json");
     let imp = &e["impact"];
     // Tolerances: the reference is converged to ~1e-12; ours stops the backward solve at a
     // landing error of 1e-9 m, which maps through the landing Jacobian (|∂p/∂v⁺| ≈ T =

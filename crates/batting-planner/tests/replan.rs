@@ -1,23 +1,25 @@
 //! Replanning: an unchanged estimate reproduces the plan; the commanded motion is
 //! continuous through every replan; warm and cold replans agree; bad calls are typed errors.
-mod common;
 
 use std::cell::Cell;
 
 use ball_dynamics::{BallState, FlightOptions};
+use batting_format::Scenario;
 use batting_planner::replan::{
     CONTINUITY_TOLERANCE, ReplanOptions, Replanner, WarmGuess, plan_from, replan, replan_with,
 };
 use batting_planner::request::{BallSource, PaddleStart};
 use batting_planner::stroke::PaddlePose;
 use batting_planner::{Error, Plan, PlanRequest, plan};
-use common::scenario;
 use nalgebra::{UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use test_support::reference_parsed;
 
 fn sec_6_1() -> PlanRequest {
-    scenario("paper-6-1.json").to_request().unwrap()
+    reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap()
 }
 
 fn angle(a: &PaddlePose, b: &PaddlePose) -> f64 {
@@ -304,7 +306,9 @@ fn the_commanded_motion_is_continuous_through_random_replans() {
     );
     let bases = [
         sec_6_1(),
-        scenario("moving-paddle-example.json").to_request().unwrap(),
+        reference_parsed("moving-paddle-example.json", Scenario::from_json)
+            .to_request()
+            .unwrap(),
     ];
     let firsts: Vec<Plan> = bases.iter().map(|r| plan(r).unwrap()).collect();
     let (ran, replans, worst) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0.0f64));

@@ -1,13 +1,13 @@
 //! The plan's predicted return (landing, net clearance) comes from the full backward
 //! solution's own flight (its watched crossings) instead of a second flight: it must be
 //! what a separate, tighter flight of the returned ball says.
-mod common;
 use ball_dynamics::{BallState, FlightOptions};
+use batting_format::Scenario;
 use batting_planner::plan;
 use batting_planner::request::BackwardMethod;
 use batting_planner::stages::predict_return;
-use common::*;
 use nalgebra::Vector3;
+use test_support::reference_parsed;
 
 #[test]
 fn the_predicted_return_is_a_flight_of_the_returned_ball() {
@@ -20,7 +20,9 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
     };
     let mut checked = 0;
     for name in ["paper-6-1.json", "moving-paddle-example.json"] {
-        let base = scenario(name).to_request().unwrap();
+        let base = reference_parsed(name, Scenario::from_json)
+            .to_request()
+            .unwrap();
         for (spin_z, flight_time, dy) in [
             (0.0, base.flight_time, 0.0),
             (30.0, base.flight_time, 0.1),

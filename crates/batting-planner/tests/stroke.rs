@@ -1,13 +1,15 @@
 //! The commanded motion: continuity through the stroke's phases, the stroke timing, and the
 //! early-contact check.
-mod common;
+use batting_format::Scenario;
 use batting_planner::{Error, plan};
-use common::*;
+use test_support::reference_parsed;
 
 #[test]
 fn commanded_motion_is_continuous_and_meets_the_impact() {
     for name in ["paper-6-1.json", "moving-paddle-example.json"] {
-        let req = scenario(name).to_request().unwrap();
+        let req = reference_parsed(name, Scenario::from_json)
+            .to_request()
+            .unwrap();
         let plan = plan(&req).unwrap();
         let m = &plan.motion;
         let t_i = plan.impact.time;
@@ -65,7 +67,7 @@ fn commanded_motion_is_continuous_and_meets_the_impact() {
 fn a_paddle_parked_in_the_balls_path_is_early_contact() {
     // Park the paddle, at rest and facing the ball, where Sec. 6.1's ball centre is at
     // t = 0.03 s: the swing starts slowly (cubic timing), so the ball runs into it.
-    let mut sc = scenario("paper-6-1.json");
+    let mut sc = reference_parsed("paper-6-1.json", Scenario::from_json);
     let req0 = sc.to_request().unwrap();
     let ball = match &req0.ball {
         batting_planner::request::BallSource::State(s) => *s,

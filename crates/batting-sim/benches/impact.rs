@@ -95,12 +95,9 @@ fn main() {
 /// bounce, so the ball is flown directly as before the hybrid prediction).
 #[divan::bench]
 fn time_sec_6_1(b: Bencher) {
-    let text = std::fs::read_to_string(format!(
-        "{}/../../../shared/reference/paper-6-1.json",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let req = Scenario::from_json(&text).unwrap().to_request().unwrap();
+    let req = test_support::reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap();
     b.bench(|| plan(black_box(&req)).unwrap());
 }
 

@@ -13,13 +13,8 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let trials: usize = args.next().map_or(200, |a| a.parse().expect("TRIALS"));
     let seed: u64 = args.next().map_or(1, |a| a.parse().expect("SEED"));
-    let path = format!(
-        "{}/../../../shared/reference/paper-6-1.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).expect("paper-6-1.json");
-    let req = Scenario::from_json(&text)
-        .and_then(|s| s.to_request())
+    let req = test_support::reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
         .expect("the Sec. 6.1 scenario");
     let configs = [
         ReplanConfig::default(),

@@ -419,11 +419,7 @@ pub struct SummaryLine {
 
 /// The nearest-rank percentile `q` (in (0, 1]) of sorted values (0 if empty).
 fn nearest_rank(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    let rank = (q * sorted.len() as f64).ceil().max(1.0) as usize;
-    sorted[rank.min(sorted.len()) - 1]
+    crate::stats::nearest_rank(sorted, q).unwrap_or(0.0)
 }
 
 /// Counts the outcomes and the plan-time percentiles.

@@ -18,5 +18,6 @@ pub mod output;
 pub mod replan_sim;
 pub mod robustness;
 pub mod simulate;
+pub mod stats;
 
 pub use simulate::{SimulationReport, simulate};

@@ -55,6 +55,7 @@ use batting_planner::{Error, layers};
 
 use crate::robustness::SplitMix64;
 use crate::simulate::{CONTACT_HORIZON, SimulationReport};
+use crate::stats::nearest_rank;
 
 /// The fastest camera the replanning study simulates, Hz: ten times the ≈ 1 kHz of the
 /// fastest vision systems of table-tennis robots, and a cap on the measurements a trial
@@ -537,12 +538,6 @@ pub struct ReplanRow {
     pub plans_per_stroke: f64,
     /// Mean number of failed replans per stroke.
     pub failed_replans_per_stroke: f64,
-}
-
-/// The nearest-rank `q`-quantile of ascending `sorted` (its ⌈q n⌉-th value).
-fn nearest_rank(sorted: &[f64], q: f64) -> Option<f64> {
-    let n = sorted.len();
-    (n > 0).then(|| sorted[((q * n as f64).ceil() as usize).clamp(1, n) - 1])
 }
 
 /// Summarises the trials of one configuration.

@@ -135,58 +135,9 @@ impl Sigmas {
     }
 }
 
-/// SplitMix64 (Steele, Lea & Flood 2014, "Fast splittable pseudorandom number
-/// generators", OOPSLA; the constants of Vigna's reference C code): a 64-bit state
-/// advanced by the golden-ratio increment and mixed by the variant-13 finaliser.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SplitMix64 {
-    state: u64,
-}
-
-/// SplitMix64's increment, 2⁶⁴ / φ rounded to odd.
-const GOLDEN_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
-
-/// SplitMix64's output function (Stafford's variant 13 of the MurmurHash3 finaliser).
-const fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-impl SplitMix64 {
-    /// A generator whose state is `seed`.
-    pub const fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
-
-    /// The generator of trial `trial` of a study seeded `seed`: its state is a hash of
-    /// both, so that streams of neighbouring trials are unrelated.
-    pub const fn for_trial(seed: u64, trial: u64) -> Self {
-        Self::new(mix64(seed ^ mix64(trial.wrapping_add(GOLDEN_GAMMA))))
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(GOLDEN_GAMMA);
-        mix64(self.state)
-    }
-
-    /// A uniform draw from (0, 1]: the top 53 bits, plus one, times 2⁻⁵³ (never 0, so its
-    /// logarithm is finite).
-    pub fn uniform_open0(&mut self) -> f64 {
-        ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Two independent standard normal draws by the Box–Muller transform (Box & Muller
-    /// 1958): √(−2 ln u₁) (cos 2πu₂, sin 2πu₂).
-    pub fn normal_pair(&mut self) -> (f64, f64) {
-        let u1 = self.uniform_open0();
-        let u2 = self.uniform_open0();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (core::f64::consts::TAU * u2).sin_cos();
-        (r * c, r * s)
-    }
-}
+/// The per-trial generator: SplitMix64 with Box–Muller normals (the workspace's one seeded
+/// stream, kept at this path).
+pub use seeded_rng::SplitMix64;
 
 /// What the planner believes in one trial: the ball's state and the factors on the model's
 /// parameters (1: the truth's value).
@@ -469,15 +420,9 @@ pub struct Study {
     pub outcomes: Vec<Vec<TrialOutcome>>,
 }
 
-/// The nearest-rank `q`-quantile (q in (0, 1]) of ascending `sorted`: its ⌈q n⌉-th value.
-pub fn nearest_rank(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() || !(q > 0.0 && q <= 1.0) {
-        return None;
-    }
-    let n = sorted.len();
-    let rank = ((q * n as f64).ceil() as usize).clamp(1, n);
-    Some(sorted[rank - 1])
-}
+/// The nearest-rank `q`-quantile of ascending `sorted` (kept at this path; the one
+/// implementation is [`crate::stats::nearest_rank`]).
+pub use crate::stats::nearest_rank;
 
 /// The variant path of an error from its `Debug` form: the leading identifiers of nested
 /// tuple variants, joined by `::` (`Aero(NotConverged { .. })` → `Aero::NotConverged`).

@@ -11,8 +11,6 @@
 //! Mahalanobis distance (x, y) below the χ²₂ 99.9% quantile, 13.82 (a seeded draw: it fails
 //! one time in a thousand if the covariance is right, and often if it is too small).
 
-use std::path::PathBuf;
-
 use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::{BallState, FlightOptions};
 use batting_format::Scenario;
@@ -23,9 +21,7 @@ use batting_sim::simulate::simulate_motion;
 use nalgebra::{SMatrix, Vector2, Vector3};
 
 fn sec61() -> Scenario {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/paper-6-1.json");
-    Scenario::from_json(&std::fs::read_to_string(path).unwrap()).unwrap()
+    test_support::reference_parsed("paper-6-1.json", Scenario::from_json)
 }
 
 /// Sec. 6.1's true ball at t = 0.

@@ -1,15 +1,17 @@
 //! The seed paper's Sec. 6.1 worked example through the whole planner and the simulator.
-mod common;
+use batting_format::Scenario;
 use batting_planner::plan;
 use batting_planner::request::ContactModel;
 use batting_sim::simulate;
-use common::*;
+use test_support::{reference_json, reference_parsed, vec3};
 
 #[test]
 fn printed_intermediate_values_are_reproduced() {
-    let req = scenario("paper-6-1.json").to_request().unwrap();
+    let req = reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap();
     let plan = plan(&req).unwrap();
-    let e = shared("paper-6-1-expected.json");
+    let e = reference_json("paper-6-1-expected.json");
     // Printed to 4 digits; the paper's own integration (MATLAB ode45 at its default
     // tolerance) moves its velocities by up to 2.7e-4 (see ball-dynamics' Sec. 6.1 test),
     // so a bound of 5e-4 is the right one.
@@ -58,7 +60,9 @@ fn printed_intermediate_values_are_reproduced() {
 
 #[test]
 fn radius_aware_contact_closes_the_loop_exactly() {
-    let req = scenario("paper-6-1.json").to_request().unwrap();
+    let req = reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap();
     assert_eq!(req.contact, ContactModel::RadiusAware);
     let plan = plan(&req).unwrap();
     let sim = simulate(&req, &plan).unwrap();
@@ -72,12 +76,12 @@ fn radius_aware_contact_closes_the_loop_exactly() {
 
 #[test]
 fn paper_contact_reproduces_the_printed_closed_loop_errors() {
-    let mut sc = scenario("paper-6-1.json");
+    let mut sc = reference_parsed("paper-6-1.json", Scenario::from_json);
     sc.contact = Some(ContactModel::Paper);
     let req = sc.to_request().unwrap();
     let plan = plan(&req).unwrap();
     let sim = simulate(&req, &plan).unwrap();
-    let e = &shared("paper-6-1-expected.json")["closed_loop_errors_paper_protocol"];
+    let e = &reference_json("paper-6-1-expected.json")["closed_loop_errors_paper_protocol"];
     eprintln!("{sim:#?}\nprinted {e}");
     let dt_i = e["dt_i"].as_f64().unwrap();
     let dp_i = e["dp_i"].as_f64().unwrap();
@@ -88,7 +92,9 @@ fn paper_contact_reproduces_the_printed_closed_loop_errors() {
 
 #[test]
 fn a_paddle_motion_that_cannot_be_evaluated_is_reported_not_a_miss() {
-    let req = scenario("paper-6-1.json").to_request().unwrap();
+    let req = reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap();
     let plan = plan(&req).unwrap();
     // The planned motion, failing from half-way to the impact on.
     let fails_after = 0.5 * plan.impact.time;

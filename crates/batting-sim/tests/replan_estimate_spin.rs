@@ -1,13 +1,15 @@
 //! The closed loop whose estimator estimates the spin (`ReplanConfig::estimate_spin`)
 //! instead of knowing it: the rows are marked, and the study runs on Sec. 6.1's ball.
-mod common;
 
+use batting_format::Scenario;
 use batting_sim::replan_sim::{ReplanConfig, run_row};
-use common::scenario;
+use test_support::reference_parsed;
 
 #[test]
 fn estimated_spin_rows_are_marked_and_land() {
-    let req = scenario("paper-6-1.json").to_request().unwrap();
+    let req = reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap();
     // 0.1 s of frames before the first plan: the spin estimate needs 0.05 s at least.
     let known = ReplanConfig {
         startup: 0.1,

@@ -1,8 +1,8 @@
 //! The closed loop with replanning: with exact measurements replanning
 //! reproduces the first plan's impact and landing; the composed motion is continuous at
 //! every switch; with noise, replanning lands closer than the single plan; the summary row.
-mod common;
 
+use batting_format::Scenario;
 use batting_planner::replan::CONTINUITY_TOLERANCE;
 use batting_planner::{Error, PlanRequest, plan};
 use batting_sim::replan_sim::{
@@ -10,11 +10,13 @@ use batting_sim::replan_sim::{
 };
 use batting_sim::simulate;
 use batting_sim::simulate::Outcome;
-use common::scenario;
 use nalgebra::UnitQuaternion;
+use test_support::reference_parsed;
 
 fn sec_6_1() -> PlanRequest {
-    scenario("paper-6-1.json").to_request().unwrap()
+    reference_parsed("paper-6-1.json", Scenario::from_json)
+        .to_request()
+        .unwrap()
 }
 
 fn exact(rate: Option<f64>) -> ReplanConfig {

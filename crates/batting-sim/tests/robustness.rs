@@ -3,8 +3,6 @@
 //! ball and rebound under the true parameters, the summary statistics on hand-computed
 //! cases, and the study's determinism under any evaluation order.
 
-use std::path::PathBuf;
-
 use ball_dynamics::{BallState, FlightOptions};
 use batting_format::Scenario;
 use batting_planner::request::{BackwardMethod, ContactModel};
@@ -19,10 +17,7 @@ use batting_sim::simulate::Outcome;
 use nalgebra::Vector3;
 
 fn sec61() -> PlanRequest {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/paper-6-1.json");
-    Scenario::from_json(&std::fs::read_to_string(path).unwrap())
-        .unwrap()
+    test_support::reference_parsed("paper-6-1.json", Scenario::from_json)
         .to_request()
         .unwrap()
 }

@@ -15,20 +15,7 @@ use serde_json::Value;
 
 const TOL: f64 = 5e-4;
 
-fn read(name: &str) -> Value {
-    let path = format!(
-        "{}/../../../shared/reference/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-fn vector(v: &Value) -> Vector3<f64> {
-    let a: Vec<f64> = serde_json::from_value(v.clone()).expect("a 3-vector");
-    assert_eq!(a.len(), 3);
-    Vector3::new(a[0], a[1], a[2])
-}
+use test_support::{reference_json as read, vec3 as vector};
 
 fn request() -> (InverseRequest, Value) {
     let scenario = read("paper-6-1.json");

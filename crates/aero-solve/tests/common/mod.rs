@@ -7,24 +7,9 @@ use nalgebra::Vector3;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence, RngAlgorithm, RngSeed, TestRunner};
 
-/// A JSON file of `shared/reference/` (the repository is cloned beside `shared/`).
-pub fn shared(name: &str) -> serde_json::Value {
-    let path = format!(
-        "{}/../../../shared/reference/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap()
-}
-
-/// A 3-vector from a JSON array.
-pub fn vec3(v: &serde_json::Value) -> Vector3<f64> {
-    Vector3::new(
-        v[0].as_f64().unwrap(),
-        v[1].as_f64().unwrap(),
-        v[2].as_f64().unwrap(),
-    )
-}
+/// The reference files and the seeded stream of every crate's tests.
+#[allow(unused_imports)] // Each test binary uses a different subset.
+pub use test_support::{SplitMix64, reference_json as shared, vec3};
 
 /// A seeded runner with `cases` cases whose failures are persisted in
 /// `proptest-regressions/<name>.txt` (committed), replayed first on the next run.
@@ -44,33 +29,6 @@ pub fn runner(name: &str, cases: u32, seed: u64) -> TestRunner {
         max_global_rejects: 4 * cases,
         ..Config::default()
     })
-}
-
-/// SplitMix64 (Steele, Lea & Flood 2014): a small seeded generator for the Monte Carlo
-/// tests, independent of any crate's RNG API.
-pub struct SplitMix(pub u64);
-
-impl SplitMix {
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform(); // (0, 1]
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
 }
 
 /// Random return requests: impact near our end, target on the opponent's court, flight

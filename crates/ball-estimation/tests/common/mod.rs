@@ -7,28 +7,21 @@ use ball_dynamics::flight::{StopReason, Stops, fly};
 use ball_dynamics::{BallState, FlightOptions, Parameters};
 use ball_estimation::Observation;
 use nalgebra::Vector3;
+use test_support::SplitMix64;
 
-/// SplitMix64 (Steele, Lea, Flood 2014) with Box–Muller normals: a seeded stream.
-pub struct Rng(u64);
+/// The workspace's seeded stream (test-support's SplitMix64 with Box–Muller normals), with
+/// the draws these tests take.
+pub struct Rng(SplitMix64);
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        Self(SplitMix64::new(seed))
     }
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        self.0.uniform()
     }
     pub fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
+        self.0.normal()
     }
     pub fn normal3(&mut self) -> Vector3<f64> {
         Vector3::new(self.normal(), self.normal(), self.normal())

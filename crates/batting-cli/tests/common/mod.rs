@@ -2,7 +2,6 @@
 #![allow(dead_code)]
 
 use std::io::Write;
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 use serde_json::Value;
@@ -44,18 +43,15 @@ pub fn batting(args: &[&str], stdin: Option<&str>) -> Run {
     }
 }
 
-/// `<repo>/../shared/reference/<name>`.
+#[allow(unused_imports)] // Each test binary uses a different subset.
+pub use test_support::{max_abs_diff, numbers, reference_json};
+
+/// `<repo>/../shared/reference/<name>`, as a command-line argument.
 pub fn reference(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/reference")
-        .join(name)
+    test_support::reference_path(name)
         .to_str()
         .unwrap()
         .to_owned()
-}
-
-pub fn reference_json(name: &str) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(reference(name)).unwrap()).unwrap()
 }
 
 /// Writes `text` to a fresh file named after the test, with the given extension.
@@ -103,21 +99,4 @@ pub fn assert_fails(run: &Run, code: i32, words: &[&str]) {
             lines[0]
         );
     }
-}
-
-/// Flattens a JSON array of numbers (nested arrays rows first).
-pub fn numbers(v: &Value) -> Vec<f64> {
-    match v {
-        Value::Array(a) => a.iter().flat_map(numbers).collect(),
-        Value::Number(n) => vec![n.as_f64().unwrap()],
-        other => panic!("expected numbers, found {other}"),
-    }
-}
-
-pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    assert_eq!(a.len(), b.len(), "length mismatch");
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
 }

@@ -1,27 +1,12 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use se3_geodesic::{BoundaryState, Sample};
 
-/// `shared/reference/NAME` (the repository is cloned beside `shared/`).
-pub fn reference(name: &str) -> serde_json::Value {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/reference")
-        .join(name);
-    let s = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    serde_json::from_str(&s).unwrap()
-}
-
-pub fn vec3(v: &serde_json::Value) -> Vector3<f64> {
-    Vector3::new(
-        v[0].as_f64().unwrap(),
-        v[1].as_f64().unwrap(),
-        v[2].as_f64().unwrap(),
-    )
-}
+/// `shared/reference/NAME` as JSON, and a JSON 3-vector (the workspace's test helpers).
+#[allow(unused_imports)] // Each test binary uses a different subset.
+pub use test_support::{reference_json as reference, vec3};
 
 pub fn mat3(v: &serde_json::Value) -> Matrix3<f64> {
     Matrix3::from_fn(|i, j| v[i][j].as_f64().unwrap())
