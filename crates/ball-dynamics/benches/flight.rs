@@ -120,7 +120,7 @@ fn rk45_oscillator_one_period(b: Bencher) {
     b.bench(|| rk45::integrate(&f, 0.0, black_box(Vector2::new(1.0, 0.0)), t_end, &opts).unwrap());
 }
 
-/// A serve (the `serve` ball of tests/hybrid.rs): bounces on the opponent's half, then on
+/// A serve (the `serve` ball of tests/it/hybrid.rs): bounces on the opponent's half, then on
 /// ours, then drops past our end.
 fn serve() -> BallState {
     BallState::new(

@@ -10,7 +10,7 @@ use crate::{BallState, Error, FullModel, Parameters};
 pub struct FlightOptions {
     /// The integrator's options. [`FlightOptions::planning`] sets rtol = 1e-10,
     /// atol = 1e-12 (m and m/s): the Sec. 6.1 ball flown for 1 s (47 steps) is off by
-    /// 2.2e-11 m and 4.9e-11 m/s from DOP853 at rtol 1e-14 (tests/cross_check.rs), well
+    /// 2.2e-11 m and 4.9e-11 m/s from DOP853 at rtol 1e-14 (tests/it/cross_check.rs), well
     /// under a micrometre.
     pub integrator: Options,
 }

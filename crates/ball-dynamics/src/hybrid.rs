@@ -61,8 +61,8 @@ pub const MAX_BOUNCES: usize = 8;
 /// The most dense-output segments (accepted integrator steps) a path holds, over all its
 /// arcs; a path that needs more fails with [`Error::PathCapacity`]. At
 /// [`FlightOptions::planning`] a flight takes about 50 steps per second (47 for the seed
-/// paper's Sec. 6.1 ball over 1 s, tests/cross_check.rs); the 2,704 real serves of
-/// tests/deepmind_serves.rs need at most 103 over 1.5 s, a ball falling past the table for
+/// paper's Sec. 6.1 ball over 1 s, tests/it/cross_check.rs); the 2,704 real serves of
+/// tests/it/deepmind_serves.rs need at most 103 over 1.5 s, a ball falling past the table for
 /// a minute 282, and at rtol 1e-13 a 1.5 s path about 290. Each segment is 256 bytes, and
 /// [`HybridPath::new`] initialises and moves all of them (about 12 µs here for 512, twice
 /// that for 1024), which is why the capacity is not larger; [`HybridPath::rebuild`] reuses

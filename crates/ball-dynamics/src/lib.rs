@@ -91,7 +91,7 @@
 //! let printed_p = Vector3::new(-0.1394, 0.7892, 0.4820);
 //! let printed_v = Vector3::new(-2.4156, 0.1570, -2.9788);
 //! // The position to the print's rounding; the velocity to 2.7e-4 (v_z), inside the
-//! // issue's 5e-4 (tests/paper_6_1.rs says why).
+//! // issue's 5e-4 (tests/it/paper_6_1.rs says why).
 //! assert!((at_impact.position - printed_p).amax() < 5e-5);
 //! assert!((at_impact.velocity - printed_v).amax() < 5e-4);
 //! assert!(stats.accepted_steps < 100);

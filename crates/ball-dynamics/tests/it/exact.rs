@@ -1,7 +1,6 @@
 //! Flights against closed forms: with drag and lift zeroed the full model is the exact
 //! parabola; Liu et al.'s model (6) in closed form against an `rk45` integration of the same
 //! ODE; and Liu's inverse against its forward map.
-mod common;
 
 use ball_dynamics::liu::LiuModel;
 use ball_dynamics::{BallState, FlightOptions, Parameters, StopReason, Stops, fly, propagate};
@@ -89,7 +88,9 @@ fn zero_air_propagate_is_the_parabola_forward_and_backward() {
             for params in no_air() {
                 let (s, stats) = propagate(&params, &s0, t, &opts).unwrap();
                 let (p_ex, v_ex) = parabola(&s0, params.g, t);
-                let y_max = common::max_abs(&s0).max(p_ex.amax()).max(v_ex.amax());
+                let y_max = crate::common::max_abs(&s0)
+                    .max(p_ex.amax())
+                    .max(v_ex.amax());
                 let bound = roundoff_bound(stats.accepted_steps, y_max);
                 prop_assert!(bound < 1e-10);
                 prop_assert!((s.position - p_ex).amax() <= bound, "{s:?} vs {p_ex}");
@@ -131,7 +132,7 @@ fn zero_air_touchdown_time_is_the_closed_form_root() {
                 // (EVENT_TIME_TOLERANCE) and the round-off of z near the root divided by
                 // the sink rate |v_z| >= sqrt(2 g z0) (> 1 m/s here).
                 let (_, v_td) = parabola(&s0, params.g, t_ex);
-                let y_max = common::max_abs(&s0).max(v_td.amax()) + 1.0;
+                let y_max = crate::common::max_abs(&s0).max(v_td.amax()) + 1.0;
                 let t_bound = rk45::EVENT_TIME_TOLERANCE
                     + roundoff_bound(end.stats.accepted_steps, y_max) / v_td.z.abs();
                 prop_assert!(t_bound < 1e-10);
@@ -159,7 +160,7 @@ fn liu() -> LiuModel {
 #[test]
 fn liu_closed_form_matches_rk45_integration_of_model_6() {
     // rk45 at rtol 1e-13 on model (6) itself (LiuModel is an OdeSystem). Bound on the
-    // difference: the integration's a-priori global error (common::global_error_bound),
+    // difference: the integration's a-priori global error (crate::common::global_error_bound),
     // the closed form being exact to round-off. Its Jacobian is [[0, I], [0, D]] with
     // D = diag(−2 c_d |v_x|, −2 c_d |v_y|, 0), whose symmetric part's largest eigenvalue
     // is at most 1/2 + max(0, −D): forward in time μ <= 1/2, backward (the flow of −f)
@@ -196,8 +197,12 @@ fn liu_closed_form_matches_rk45_integration_of_model_6() {
             };
             let v_max = speed.max(v.z.abs() + model.g * t.abs());
             let y_max = (p.amax() + v_max * t.abs()).max(v_max);
-            let bound =
-                common::global_error_bound(&sol.stats, &opts, y_max, log_amplification.exp());
+            let bound = crate::common::global_error_bound(
+                &sol.stats,
+                &opts,
+                y_max,
+                log_amplification.exp(),
+            );
             prop_assert!(bound <= 1e-9, "bound {bound:e}");
             let y1 = SVector::<f64, 6>::from([p1.x, p1.y, p1.z, v1.x, v1.y, v1.z]);
             let err = (sol.y - y1).norm();

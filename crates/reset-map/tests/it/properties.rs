@@ -6,7 +6,7 @@
 //!
 //! Each of `forward` and `inverse` is a few dozen floating-point operations, each with
 //! relative error ≤ ε = 2.2e-16, on quantities bounded by the velocity scale `V` (m/s,
-//! [`common::velocity_scale`]) and the spin scale `Ω = e_c V + |ω⁻| + |ω⁺|` (rad/s). Round
+//! [`crate::common::velocity_scale`]) and the spin scale `Ω = e_c V + |ω⁻| + |ω⁺|` (rad/s). Round
 //! trips amplify these errors by the conditioning of the inverse, which the generators
 //! bound explicitly:
 //! - `1 / cos∠(n, Δv) ≤ 20` (the square root in `n`; the reach ratio `ρ ≤ 0.99` gives
@@ -17,16 +17,15 @@
 //! The product of the three factors, 8000, times ~50 operations times ε is 9e-11, so a
 //! bound of 1e-9 (relative to `V`, `Ω`, or absolute for unit vectors) holds with margin and
 //! still fails on any formula error (those are O(1)). Each test also asserts that all
-//! [`common::CASES`] cases ran (rejected draws are not counted; replayed regression seeds
+//! [`crate::common::CASES`] cases ran (rejected draws are not counted; replayed regression seeds
 //! are, hence "at least").
-
-#[macro_use]
-mod common;
 
 use std::cell::Cell;
 use std::f64::consts::PI;
 
-use common::{CASES, physical_impact, request_with_reach, rotation_yx, runner, velocity_scale};
+use crate::common::{
+    CASES, physical_impact, request_with_reach, rotation_yx, runner, velocity_scale,
+};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 use reset_map::{

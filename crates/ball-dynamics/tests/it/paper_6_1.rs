@@ -26,7 +26,7 @@ fn forward_prediction_matches_printed_impact_state() {
     // rounding (largest difference 3.9e-5, p_y). The velocity does not: v_x is off by
     // 1.1e-4 and v_z by 2.7e-4 (parameters.md's "largest residual 5e-5" does not hold for
     // v_B^-), while two independent integrations agree with ours to 1e-8 (the SciPy test
-    // below) and 1e-14 (tests/cross_check.rs); the paper's own integration (MATLAB ode45,
+    // below) and 1e-14 (tests/it/cross_check.rs); the paper's own integration (MATLAB ode45,
     // whose default RelTol is 1e-3) is the likely source. The bound is 5e-4.
     for i in 0..3 {
         assert!(

@@ -1,7 +1,6 @@
 //! `propagate` (our Dormand–Prince 5(4)) against an independent integrator: Hairer's DOP853
 //! (order 8) from the `ode_solvers` crate, on an independent transcription of eqs.
 //! (1a)-(3) written here from the paper (the literal eq. (3)), for 1 s spinning-ball flights.
-mod common;
 
 use ball_dynamics::{BallState, FlightOptions, Parameters, propagate};
 use nalgebra::{SVector, Vector3};
@@ -101,12 +100,14 @@ fn cross_check(s0: &BallState) -> f64 {
     let v_max = s0.velocity.norm() + params.g * T;
     let y_max = (s0.position.amax() + v_max * T).max(v_max);
     let amplification = ((0.5 + mu_f) * T).exp();
-    let ours_bound = common::global_error_bound(&our_stats, &opts.integrator, y_max, amplification);
+    let ours_bound =
+        crate::common::global_error_bound(&our_stats, &opts.integrator, y_max, amplification);
     let dop_steps = rk45::Stats {
         accepted_steps: dop_stats.accepted_steps as usize,
         ..Default::default()
     };
-    let dop_bound = common::global_error_bound(&dop_steps, &opts.integrator, y_max, amplification);
+    let dop_bound =
+        crate::common::global_error_bound(&dop_steps, &opts.integrator, y_max, amplification);
     let bound = ours_bound + dop_bound;
     // The issue asks for agreement to 1e-9; the derived bound must be inside it.
     assert!(bound <= 1e-9, "bound {bound:e}");
@@ -124,7 +125,7 @@ fn cross_check(s0: &BallState) -> f64 {
 #[test]
 fn sec_6_1_ball_for_one_second_agrees_with_dop853() {
     // The printed backspin ball, ω = (0, 150, 0) rad/s (f = 1).
-    cross_check(&common::sec_6_1_state());
+    cross_check(&crate::common::sec_6_1_state());
 }
 
 #[test]
@@ -143,7 +144,7 @@ fn sidespin_ball_for_one_second_agrees_with_dop853() {
 fn planning_tolerance_error_of_a_one_second_flight() {
     // FlightOptions::planning (rtol 1e-10) against DOP853 at rtol 1e-14: the difference must
     // lie within the sum of the two a-priori bounds (ω_z = 0, so the log-norm is 1/2).
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     let params = Parameters::serra2016();
     let opts = FlightOptions::planning();
     let (ours, stats) = propagate(&params, &s0, T, &opts).unwrap();
@@ -172,8 +173,8 @@ fn planning_tolerance_error_of_a_one_second_flight() {
         ..Default::default()
     };
     let tight = Options::with_tolerances(RTOL, ATOL);
-    let bound = common::global_error_bound(&stats, &opts.integrator, y_max, amplification)
-        + common::global_error_bound(&dop_steps, &tight, y_max, amplification);
+    let bound = crate::common::global_error_bound(&stats, &opts.integrator, y_max, amplification)
+        + crate::common::global_error_bound(&dop_steps, &tight, y_max, amplification);
     eprintln!(
         "planning tolerance, 1 s: {} steps, |Δp| = {err_p:e} m, |Δv| = {err_v:e} m/s, \
          bound {bound:e}",
@@ -192,7 +193,7 @@ fn work_per_flight_is_pinned() {
     // step control shows up here, in review, instead of silently in the benchmarks.
     let (p, s0, o) = (
         Parameters::serra2016(),
-        common::sec_6_1_state(),
+        crate::common::sec_6_1_state(),
         FlightOptions::planning(),
     );
     let (_, st) = propagate(&p, &s0, 0.5, &o).unwrap();

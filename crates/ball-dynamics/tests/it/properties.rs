@@ -1,5 +1,4 @@
 //! Properties of the full model: flight time reversal, and the spin-axis factor of eq. (3).
-mod common;
 
 use ball_dynamics::{BallState, FlightOptions, Parameters, propagate, spin_factor};
 use std::cell::Cell;
@@ -46,7 +45,7 @@ fn check_reversal(params: &Parameters, s0: &BallState, t: f64) -> Result<f64, Te
     let amplification = ((1.0 + 2.0 * params.k_d(1.0) * v_max) * t).exp();
     let mut steps = st1;
     steps.accepted_steps += st2.accepted_steps;
-    let bound = common::global_error_bound(&steps, &opts.integrator, y_max, amplification);
+    let bound = crate::common::global_error_bound(&steps, &opts.integrator, y_max, amplification);
     let err = ((s2.position - s0.position).norm_squared()
         + (s2.velocity - s0.velocity).norm_squared())
     .sqrt();
@@ -114,7 +113,11 @@ fn time_reversal_returns_the_start_state_any_spin() {
 #[test]
 fn time_reversal_of_the_sec_6_1_flight() {
     // The printed example itself (preset, f = 1), to the impact at 0.5 s and back.
-    let r = check_reversal(&Parameters::serra2016(), &common::sec_6_1_state(), 0.5);
+    let r = check_reversal(
+        &Parameters::serra2016(),
+        &crate::common::sec_6_1_state(),
+        0.5,
+    );
     assert!(r.is_ok(), "{r:?}");
 }
 
@@ -170,7 +173,7 @@ fn spin_factor_pins_the_reading_of_the_numerator() {
         "{f}"
     );
     // Spin about a horizontal axis: f = 1 whatever the velocity (Sec. 6.1: ω = (0, 150, 0)).
-    let s = common::sec_6_1_state();
+    let s = crate::common::sec_6_1_state();
     assert_eq!(spin_factor(&s.velocity, &s.spin), 1.0);
 }
 

@@ -14,12 +14,9 @@
 //! `cos φ`), so the error is ≲ 100 × 50 ε ≈ 1e-12; 1e-9 leaves margin and still catches any
 //! formula error.
 
-#[macro_use]
-mod common;
-
 use std::cell::Cell;
 
-use common::{CASES, request_with_reach, rotation_yx, runner};
+use crate::common::{CASES, request_with_reach, rotation_yx, runner};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 use reset_map::{BallTwist, InverseRequest, PaddleParameters, PaddleState, forward, inverse};

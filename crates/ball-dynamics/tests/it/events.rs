@@ -1,6 +1,5 @@
 //! `fly`'s events: touchdown at a height, crossing a plane x = const with a direction
 //! filter, the time limit; each checked against `propagate` to the reported time.
-mod common;
 
 use ball_dynamics::{BallState, FlightOptions, Parameters, StopReason, Stops, fly, propagate};
 use std::cell::Cell;
@@ -62,7 +61,7 @@ fn consistency_bound(
         accepted_steps: steps_fly + steps_prop + 1,
         ..Default::default()
     };
-    common::global_error_bound(&steps, opts, y_max, (0.5 * t).exp())
+    crate::common::global_error_bound(&steps, opts, y_max, (0.5 * t).exp())
 }
 
 fn dist(a: &BallState, b: &BallState) -> f64 {
@@ -126,7 +125,7 @@ fn sec_6_1_ball_lands_on_our_side_consistently_at_planning_tolerance() {
     // agree within the bound at rtol 1e-10.
     let params = Parameters::serra2016();
     let opts = FlightOptions::planning();
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     let stops = Stops {
         touchdown_z: Some(params.r),
         plane_x: None,
@@ -158,7 +157,7 @@ fn plane_crossing_respects_the_direction_filter() {
     let params = Parameters::serra2016();
     let opts = tight();
     // The Sec. 6.1 ball moves towards smaller x (v_x = −3): it crosses x = 0.5 falling.
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     let plane = |dir| Stops {
         touchdown_z: None,
         plane_x: Some((0.5, dir)),
@@ -206,7 +205,7 @@ fn plane_crossing_respects_the_direction_filter() {
 fn the_earlier_of_two_events_wins() {
     let params = Parameters::serra2016();
     let opts = FlightOptions::planning();
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     let touchdown_only = Stops {
         touchdown_z: Some(params.r),
         plane_x: None,
@@ -240,7 +239,7 @@ fn the_earlier_of_two_events_wins() {
 fn time_limit_reason_and_state() {
     let params = Parameters::serra2016();
     let opts = FlightOptions::planning();
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     // No stops at all, or stops not reached in time.
     let cases = [
         Stops::default(),

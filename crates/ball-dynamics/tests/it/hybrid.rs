@@ -3,7 +3,6 @@
 //! a short ball bouncing twice on our half, a ball dropped until the bounce capacity), each
 //! event checked against an independent `fly` to the same event, continuity of the path
 //! across bounces, the plane crossing against `fly` with a plane stop, and input errors.
-mod common;
 
 use ball_dynamics::bounce::{BounceRegime, table_bounce};
 use ball_dynamics::hybrid::{Half, HybridPath, MAX_BOUNCES, PATH_CAPACITY, PathEnd};
@@ -81,14 +80,14 @@ fn accel_bound(speed: f64, w: &Vector3<f64>) -> f64 {
 /// The bound on the distance between two integrations of the same arc from `s0` over
 /// `t` s with `steps` accepted steps in all, at options `opts` (tests/common: local error
 /// bounds carried by the flow; forward in time its logarithmic norm is at most 1/2, as in
-/// tests/events.rs, with speeds bounded by `v_max`).
+/// tests/it/events.rs, with speeds bounded by `v_max`).
 fn arc_bound(s0: &BallState, t: f64, v_max: f64, steps: usize, opts: &Options) -> f64 {
     let y_max = (s0.position.amax() + v_max * t).max(v_max);
     let stats = rk45::Stats {
         accepted_steps: steps + 1,
         ..Default::default()
     };
-    common::global_error_bound(&stats, opts, y_max, (0.5 * t).exp())
+    crate::common::global_error_bound(&stats, opts, y_max, (0.5 * t).exp())
 }
 
 /// Checks that every event of the path is where it should be: bounces over the table with

@@ -1,6 +1,5 @@
 //! Every invalid parameter and non-finite input gives its typed error, never a panic, and
 //! no `Ok` carries a NaN.
-mod common;
 
 use ball_dynamics::liu::LiuModel;
 use ball_dynamics::{
@@ -50,7 +49,7 @@ fn expect_param(res: Result<impl std::fmt::Debug, Error>, key: &str, value: f64)
 
 #[test]
 fn every_invalid_parameter_is_named() {
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     let opts = FlightOptions::planning();
     for (key, field, finite_bad) in fields() {
         let values = BAD.into_iter().chain(finite_bad);
@@ -83,7 +82,7 @@ fn every_invalid_parameter_is_named() {
 fn non_finite_state_and_times_are_named() {
     let p = Parameters::serra2016();
     let opts = FlightOptions::planning();
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     for bad in BAD {
         for (what, part) in [("ball position", 0), ("ball velocity", 1), ("ball spin", 2)] {
             for i in 0..3 {
@@ -142,7 +141,7 @@ fn non_finite_state_and_times_are_named() {
 #[test]
 fn integrator_failures_are_lifted() {
     let p = Parameters::serra2016();
-    let s0 = common::sec_6_1_state();
+    let s0 = crate::common::sec_6_1_state();
     // An invalid integrator option.
     let mut opts = FlightOptions::planning();
     opts.integrator.rtol = 0.0;
