@@ -210,7 +210,7 @@ pub fn paddle_history(plan: &Plan) -> Result<PaddleHistory, FigureError> {
     })
 }
 
-/// One stroke of a batch, for [`batch_landing_plot`].
+/// One stroke of a batch, for [`batch_landing_plot`](crate::batch_landing_plot).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BatchPoint {
     /// Where the ball was struck (its centre at the contact), m; `None` if it was not.
