@@ -32,6 +32,7 @@ pub mod arm;
 pub mod contact;
 mod error;
 pub mod estimate;
+mod golden;
 pub mod impact;
 pub mod layers;
 pub mod limits;
