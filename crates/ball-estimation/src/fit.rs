@@ -24,12 +24,20 @@
 //!
 //! # Starting point
 //!
-//! The first bounce is located in the data (the first sample where the vertical motion
-//! turns from falling to rising at ≥ 0.5 m/s on both sides), and a polynomial with the
+//! The first bounce is located in the data ([`detect_bounce`]: the first sample where the
+//! vertical motion turns from falling to rising at ≥ 0.5 m/s, by robust slopes over 25 ms
+//! on both sides), and a polynomial with the
 //! known gravity is fitted through the samples before it; the iteration starts from its
-//! value and slope at `t_0` and the prior's mean spin, so that the flight meets the
-//! table at about the observed instant and no restart across the bounce model's
-//! sliding/rolling switch is needed.
+//! value and slope at `t_0`, so that the flight meets the table at about the observed
+//! instant. The spin is started twice where a bounce is seen in the spin's fit (the lower
+//! objective wins): from the prior's mean, and from the spin that makes the bounce's
+//! observed change of horizontal velocity on the rolling branch of the table model
+//! (`rolling_spin_start`). One start is not enough: on the sliding branch the bounce's
+//! velocity change does not depend on the size of the contact point's slip, so the cost
+//! is flat along it and a fit started on the wrong side of the sliding/rolling switch
+//! stays there with millimetres of misfit after the bounce (seen on synthetic tracks made
+//! with the true parameters: 5 of 24 fits from the prior's mean at 1-5 mm RMS on exact
+//! data, all 24 at ≤ 7e-6 m from the better of the two starts).
 
 use nalgebra::{SMatrix, SVector, Vector3};
 use rk45::Options;
@@ -236,24 +244,78 @@ impl Fit {
     }
 }
 
-/// The first post-bounce sample in the data, if any (module docs).
+/// Window on each side of a candidate bounce sample for [`detect_bounce`]'s slopes, s.
+pub const BOUNCE_WINDOW: f64 = 0.025;
+/// Most samples on each side that [`detect_bounce`]'s slopes take (the nearest ones).
+const BOUNCE_WINDOW_SAMPLES: usize = 8;
+
+/// The sample at the first table bounce seen in the data, if any (module docs): the first
+/// sample `k` lower than its neighbours whose vertical motion falls at more than 0.5 m/s
+/// before it and rises at more than 0.5 m/s after it, each slope the Theil–Sen median of
+/// the pairwise slopes of the samples within [`BOUNCE_WINDOW`] on that side (at most 8,
+/// the nearest; at least 2 whatever the rate), `k` itself left out. Why these choices: slopes over a fixed
+/// time rather than a fixed number of frames keep the test's noise independent of the
+/// camera rate (over 25 ms at 2 mm the median slope's error is ≈ 0.1-0.3 m/s from 100 Hz
+/// to 1 kHz, the bounce reverses ≈ 2 m/s, the apex's gravity gives ≤ 0.25 m/s), and the
+/// median of pairwise slopes ignores an outlier among the samples (a displaced sample
+/// looks like a bounce to neighbour comparisons but leaves the motion on both sides as
+/// it is). The sample may lie on either side of the touchdown.
 pub fn detect_bounce(track: &[Observation]) -> Option<usize> {
     let n = track.len();
-    if n < 3 {
+    if n < 5 {
         return None;
     }
-    let slope = |a: usize, b: usize| {
-        (track[b].position.z - track[a].position.z) / (track[b].t - track[a].t)
+    // Theil–Sen slope of z over the samples `idx` (allocation-free, at most 28 pairs).
+    let slope = |lo: usize, hi: usize| -> Option<f64> {
+        let m = hi - lo;
+        if m < 2 {
+            return None;
+        }
+        let mut s = [0.0f64; BOUNCE_WINDOW_SAMPLES * (BOUNCE_WINDOW_SAMPLES - 1) / 2];
+        let mut c = 0;
+        for i in lo..hi {
+            for j in i + 1..hi {
+                let dt = track[j].t - track[i].t;
+                s[c] = (track[j].position.z - track[i].position.z) / dt;
+                c += 1;
+            }
+        }
+        let s = &mut s[..c];
+        s.sort_unstable_by(f64::total_cmp);
+        Some(if c % 2 == 1 {
+            s[c / 2]
+        } else {
+            0.5 * (s[c / 2 - 1] + s[c / 2])
+        })
     };
     for k in 1..n - 1 {
-        let (a, b) = (k.saturating_sub(2), (k + 2).min(n - 1));
         let (zk, zl, zr) = (
             track[k].position.z,
             track[k - 1].position.z,
             track[k + 1].position.z,
         );
-        if zk <= zl && zk < zr && slope(a, k) < -0.5 && slope(k, b) > 0.5 {
-            // The sample at the minimum may lie on either side of the touchdown.
+        if !(zk <= zl && zk < zr) {
+            continue;
+        }
+        let tk = track[k].t;
+        let mut lo = k;
+        while lo > 0
+            && k - lo < BOUNCE_WINDOW_SAMPLES
+            && (k - lo < 2 || tk - track[lo - 1].t <= BOUNCE_WINDOW)
+        {
+            lo -= 1;
+        }
+        let mut hi = k + 1;
+        while hi < n
+            && hi - k <= BOUNCE_WINDOW_SAMPLES
+            && (hi - k <= 2 || track[hi].t - tk <= BOUNCE_WINDOW)
+        {
+            hi += 1;
+        }
+        if let (Some(before), Some(after)) = (slope(lo, k), slope(k + 1, hi))
+            && before < -0.5
+            && after > 0.5
+        {
             return Some(k);
         }
     }
@@ -271,12 +333,32 @@ fn polynomial_start(track: &[Observation], g: f64) -> Result<SVector<f64, 6>, Er
         x.fixed_rows_mut::<3>(0).copy_from(&track[0].position);
         return Ok(x);
     }
+    let mut buf = [Observation::new(0.0, Vector3::zeros()); MAX_TRACK_LEN];
+    let used = match trim_outliers(track, g, t0, quad, &mut buf) {
+        Some(m) => &buf[..m],
+        None => track,
+    };
+    let Some(c) = poly_coeffs(used, g, t0, quad) else {
+        return Err(Error::Underdetermined {
+            reason: "measurement times too close to start a fit",
+        });
+    };
+    x.fixed_rows_mut::<3>(0).copy_from(&c[0]);
+    x.fixed_rows_mut::<3>(3).copy_from(&c[1]);
+    Ok(x)
+}
+
+/// Least squares of `p(τ) = c₀ + c₁ τ (+ c₂ τ² if `quad`)` per horizontal axis and
+/// `c₀ + c₁ τ − g τ²/2` vertically through `track`, τ from `t_ref`: `[c₀, c₁, c₂]`
+/// (`c₂.z = 0`; `None` where a system is singular).
+fn poly_coeffs(track: &[Observation], g: f64, t_ref: f64, quad: bool) -> Option<[Vector3<f64>; 3]> {
+    let mut out = [Vector3::zeros(); 3];
     for axis in 0..3 {
         let use_quad = quad && axis < 2;
         let mut a = nalgebra::Matrix3::<f64>::zeros();
         let mut b = Vector3::<f64>::zeros();
         for o in track {
-            let tau = o.t - t0;
+            let tau = o.t - t_ref;
             let basis = Vector3::new(1.0, tau, if use_quad { tau * tau } else { 0.0 });
             let y = o.position[axis] + if axis == 2 { 0.5 * g * tau * tau } else { 0.0 };
             a += basis * basis.transpose();
@@ -285,15 +367,70 @@ fn polynomial_start(track: &[Observation], g: f64) -> Result<SVector<f64, 6>, Er
         if !use_quad {
             a[(2, 2)] = 1.0;
         }
-        let Some(c) = a.cholesky().map(|ch| ch.solve(&b)) else {
-            return Err(Error::Underdetermined {
-                reason: "measurement times too close to start a fit",
-            });
-        };
-        x[axis] = c[0];
-        x[3 + axis] = c[1];
+        let c = a.cholesky().map(|ch| ch.solve(&b))?;
+        for (o, ci) in out.iter_mut().zip(c.iter()) {
+            o[axis] = *ci;
+        }
     }
-    Ok(x)
+    Some(out)
+}
+
+/// Outliers of the start's polynomial ([`poly_coeffs`]): the samples whose residual norm
+/// exceeds 5 times the median norm (and 1 mm). A clean track's norms are ≈ χ₃-distributed
+/// about the polynomial, 5 medians ≈ 7.7 σ, which no clean sample reaches; a sample
+/// centimetres off (a mis-detection) would drag the start, and with it the branch of a
+/// bounce the fit converges on, away. Writes the other samples to `buf` and returns their
+/// number where some were left out (at least 3 kept), `None` otherwise (the track is used
+/// as it is, bit for bit).
+fn trim_outliers(
+    track: &[Observation],
+    g: f64,
+    t_ref: f64,
+    quad: bool,
+    buf: &mut [Observation; MAX_TRACK_LEN],
+) -> Option<usize> {
+    let c = poly_coeffs(track, g, t_ref, quad)?;
+    let mut norms = [0.0f64; MAX_TRACK_LEN];
+    for (u, o) in norms.iter_mut().zip(track) {
+        let tau = o.t - t_ref;
+        let mut p = c[0] + c[1] * tau + c[2] * (tau * tau);
+        p.z -= 0.5 * g * tau * tau;
+        *u = (o.position - p).norm();
+    }
+    let n = track.len();
+    let mut sorted = norms;
+    let sorted = &mut sorted[..n];
+    sorted.sort_unstable_by(f64::total_cmp);
+    let gate = (5.0 * sorted[n / 2]).max(1e-3);
+    let mut m = 0;
+    for (o, &u) in track.iter().zip(&norms[..n]) {
+        if u <= gate {
+            buf[m] = *o;
+            m += 1;
+        }
+    }
+    (m < n && m >= 3).then_some(m)
+}
+
+/// [`poly_coeffs`] with the horizontal parabolas, outliers left out ([`trim_outliers`]);
+/// `None` with fewer than 3 samples or a singular system. Returns `(c₀, c₁, c₂)` with
+/// `c₂.z = −g/2`.
+fn parabola(
+    track: &[Observation],
+    g: f64,
+    t_ref: f64,
+) -> Option<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
+    if track.len() < 3 {
+        return None;
+    }
+    let mut buf = [Observation::new(0.0, Vector3::zeros()); MAX_TRACK_LEN];
+    let used = match trim_outliers(track, g, t_ref, true, &mut buf) {
+        Some(m) => &buf[..m],
+        None => track,
+    };
+    let [c0, c1, mut c2] = poly_coeffs(used, g, t_ref, true)?;
+    c2.z = -0.5 * g;
+    Some((c0, c1, c2))
 }
 
 /// The fit's normal equations at one point.
@@ -472,13 +609,100 @@ pub(crate) fn fit_impl(
             return Ok(f);
         }
     }
-    let pre = detect_bounce(track).unwrap_or(track.len());
+    let detected = detect_bounce(track);
+    let pre = detected.unwrap_or(track.len());
     let x6 = if pre >= 2 {
         polynomial_start(&track[..pre], model.params.g)?
     } else {
         polynomial_start(track, model.params.g)?
     };
-    fit_from_inner(model, track, times, opts, start(x6), accept_unconverged)
+    let x0 = start(x6);
+    // Through a bounce, the spin is started both from the bounce seen in the data and from
+    // the prior's mean (module docs, "Starting point"); the lower objective wins.
+    let rolling = match (opts.spin, detected) {
+        (Spin::Estimate(prior), Some(k)) => rolling_spin_start(model, track, k, prior, &x0),
+        _ => None,
+    };
+    let Some(x_rolling) = rolling else {
+        return fit_from_inner(model, track, times, opts, x0, accept_unconverged);
+    };
+    let first = fit_from_inner(model, track, times, opts, x_rolling, accept_unconverged);
+    let second = fit_from_inner(model, track, times, opts, x0, accept_unconverged);
+    match (first, second) {
+        (Ok(a), Ok(b)) => Ok(if objective(&b, opts) < objective(&a, opts) {
+            b
+        } else {
+            a
+        }),
+        (Ok(a), Err(_)) => Ok(a),
+        (Err(_), b) => b,
+    }
+}
+
+/// The fit's objective as [`fit`] minimises it at the end (least squares on the accepted
+/// measurements, the spin prior), each rejected measurement counted at the gate's square
+/// (so that rejecting more never makes a fit look better).
+pub(crate) fn objective(f: &Fit, opts: &FitOptions) -> f64 {
+    let prior = match opts.spin {
+        Spin::Estimate(p) => ((f.x.fixed_rows::<3>(6) - p.mean) / p.sigma).norm_squared(),
+        Spin::Known(_) => 0.0,
+    };
+    f.chi_squared + prior + f.rejected.len() as f64 * opts.gate_k.min(1e3).powi(2)
+}
+
+/// A start through the first bounce seen in the data (`k`, [`detect_bounce`]): parabolas
+/// through the samples before `k` and after it meet at the touchdown `τ_b` (their vertical
+/// parts share `−g τ²/2`, so `τ_b` is the root of a linear equation); their velocities
+/// there, `v⁻` and `v⁺`, give the bounce's horizontal change `Δv = v⁺ − v⁻`, which the
+/// table model writes `Δv = −α v_s` (parameters.md, "Table bounce"). The start takes the
+/// rolling value `α = 2/5` (the smallest slip `v_s` consistent with `Δv`: at the
+/// sliding/rolling switch or inside the rolling branch) and the spin that makes that slip,
+/// `ω_x = (v_sy − v⁻_y) / r`, `ω_y = (v⁻_x − v_sx) / r` (`v_s = (v_x − r ω_y, v_y + r ω_x)`),
+/// `ω_z` the prior's. Why: on the sliding branch the bounce's `Δv` does not depend on the
+/// slip's size, so a fit started from no spin on a track that rolled off the table sits on
+/// a plateau of the cost with millimetres of misfit after the bounce (seen on synthetic
+/// tracks: 1-5 mm RMS from the prior's start, 1e-6 m from this one). `None` where the data
+/// do not show both sides (fewer than 3 samples on either) or the result is not finite;
+/// the spin is kept within 3 prior σ of the prior's mean.
+fn rolling_spin_start(
+    model: &Model,
+    track: &[Observation],
+    k: usize,
+    prior: SpinPrior,
+    x0: &SVector<f64, 9>,
+) -> Option<SVector<f64, 9>> {
+    let g = model.params.g;
+    let t_ref = track[0].t;
+    let (a0, a1, a2) = parabola(&track[..k], g, t_ref)?;
+    let (b0, b1, b2) = parabola(&track[k + 1..], g, t_ref)?;
+    let denom = a1.z - b1.z;
+    if denom.abs() < 1e-9 {
+        return None;
+    }
+    let tau = (b0.z - a0.z) / denom;
+    let v_before = a1 + a2 * (2.0 * tau);
+    let v_after = b1 + b2 * (2.0 * tau);
+    if !(v_before.z < 0.0 && v_after.z > 0.0) {
+        return None;
+    }
+    let r = model.params.r;
+    let vs = -(v_after - v_before).xy() / ball_dynamics::bounce::ROLLING_ALPHA;
+    let mut w = Vector3::new(
+        (vs.y - v_before.y) / r,
+        (v_before.x - vs.x) / r,
+        prior.mean.z,
+    );
+    let d = w - prior.mean;
+    let cap = 3.0 * prior.sigma;
+    if d.norm() > cap {
+        w = prior.mean + d * (cap / d.norm());
+    }
+    if !w.iter().all(|c| c.is_finite()) {
+        return None;
+    }
+    let mut x = *x0;
+    x.fixed_rows_mut::<3>(6).copy_from(&w);
+    Some(x)
 }
 
 /// The iteration from `x0`; with `accept_unconverged`, the best point at the iteration cap is

@@ -22,9 +22,12 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::Error;
-use crate::fit::{Fit, FitOptions, Spin, fit_impl};
+use crate::fit::{Fit, FitOptions, Spin, fit_impl, objective};
 use crate::model::{DIM_K, Model, NK, NP, NX, PARAMETER_NAMES};
 use crate::track::{MAX_TRACK_LEN, Observation};
+
+/// Restarts of the outer iteration at most (see [`identify`]'s body).
+const MAX_RESTARTS: usize = 5;
 
 /// Most tracks one identification takes.
 pub const MAX_TRACKS: usize = 10_000;
@@ -103,6 +106,7 @@ fn evaluate(
     tracks: &[&[Observation]],
     opts: &IdentifyOptions,
     previous: Option<&[Fit]>,
+    cold_too: bool,
 ) -> Result<Outer, Error> {
     let spin_free = matches!(opts.fit.spin, Spin::Estimate(_));
     let mut out = Outer {
@@ -118,10 +122,22 @@ fn evaluate(
     for (i, track) in tracks.iter().enumerate() {
         let mut fo = opts.fit;
         fo.initial_guess = previous.map(|p| p[i].x);
-        let f = fit_impl(model, track, &fo, true).map_err(|e| Error::InTrack {
+        let in_track = |e| Error::InTrack {
             index: i,
             error: Box::new(e),
-        })?;
+        };
+        let mut f = fit_impl(model, track, &fo, true).map_err(in_track)?;
+        if cold_too && fo.initial_guess.is_some() {
+            // The warm fit may sit on the far side of a bounce's sliding/rolling switch
+            // that an earlier parameter set put it on; the fit from the data's own starts
+            // (crate::fit, "Starting point") is the other candidate, the lower wins.
+            fo.initial_guess = None;
+            if let Ok(c) = fit_impl(model, track, &fo, true)
+                && objective(&c, &opts.fit) < objective(&f, &opts.fit)
+            {
+                f = c;
+            }
+        }
         for (t, o) in times.iter_mut().zip(track.iter()) {
             *t = o.t;
         }
@@ -213,8 +229,8 @@ pub fn identify(
         current.table.height = h;
     }
     let mut theta = current.parameter_vector();
-    let mut cur = evaluate(&current, tracks, opts, None)?;
-    let mut lambda = 1e-3;
+    let mut cur = evaluate(&current, tracks, opts, None, false)?;
+    let mut lambda: f64;
     let mut iterations = 0;
     let mask = |h: &SMatrix<f64, NP, NP>, g: &SVector<f64, NP>| {
         let (mut h, mut g) = (*h, *g);
@@ -232,10 +248,12 @@ pub fn identify(
     };
     // Each track's fit is warm-started from its previous one; a track can then stay in
     // the local minimum it found at the first, poor parameters. So, at convergence, every
-    // track is fitted again from its polynomial start, and the iteration goes on if that
-    // lowered the cost (at most 3 times).
+    // track is fitted again from its own starts as well (the lower of the two fits kept
+    // per track), and the iteration goes on, its damping reset, if that lowered the cost
+    // (at most MAX_RESTARTS times).
     let mut attempts = 0;
-    for _restart in 0..3 {
+    for _restart in 0..MAX_RESTARTS {
+        lambda = 1e-3;
         while iterations < opts.max_iterations && attempts < 4 * opts.max_iterations {
             attempts += 1;
             let (h, g) = mask(&cur.h, &cur.g);
@@ -254,7 +272,7 @@ pub fn identify(
             trial[4] = trial[4].clamp(0.0, 1.0);
             trial[5] = trial[5].max(0.0);
             let tm = current.with_parameter_vector(&trial);
-            let res = evaluate(&tm, tracks, opts, Some(&cur.fits));
+            let res = evaluate(&tm, tracks, opts, Some(&cur.fits), false);
             let next = match res {
                 Ok(n) if n.cost <= cur.cost => n,
                 _ => {
@@ -276,7 +294,7 @@ pub fn identify(
             }
         }
 
-        match evaluate(&current, tracks, opts, None) {
+        match evaluate(&current, tracks, opts, Some(&cur.fits), true) {
             Ok(cold) if cold.cost < cur.cost - 1e-6 * cur.cost.abs() => cur = cold,
             _ => break,
         }

@@ -158,8 +158,19 @@ fn bounce_instants_within_one_frame() {
 
 /// 5 % outliers (5-30 cm off) are rejected, and the estimate stays within 1σ (per state
 /// component, the clean fit's σ) of the clean fit's.
+///
+/// Why 1σ holds with margin: once the 10 outliers are rejected, the fit is the least
+/// squares fit of the other 190 samples, and its difference from the clean fit of all
+/// 200 is that of two nested estimates, with covariance `P₁₉₀ − P₂₀₀ ≈ P₂₀₀ · 10/190`:
+/// σ ≈ 0.23 of the clean fit's σ per component, so 1σ is 4.3 of its σ (90 comparisons,
+/// 9 components × 10 tracks: a chance failure has probability ≈ 90 × 1.7e-5 = 1.5e-3).
+///
+/// It failed (one track moved 7σ, another lost its bounce) while the bounce was
+/// detected in the data by two-frame slopes (at 500 Hz with 2 mm noise a noise wiggle or
+/// an outlier passed for a bounce at the track's start) and the starting polynomials took
+/// the outliers in: the fit started on the wrong branch of the bounce (crate::fit,
+/// "Starting point").
 #[test]
-#[ignore = "fails: the outliers are all rejected, but in one case of ten the estimate moved 7 sigma (x, 2.5 mm) from the clean fit's; not resolved"]
 fn outliers_are_rejected() {
     let mut params = Parameters::serra2016();
     params.b_d = 0.0;
@@ -244,9 +255,16 @@ fn incremental_equals_batch() {
 }
 
 /// Identification from 24 synthetic tracks (bouncing, random spins) made with known
-/// parameters recovers each free parameter within its reported 95 % interval.
+/// parameters recovers the five free parameters within their reported intervals, jointly
+/// at 95 %: each within 2.58 σ (its two-sided 99 % interval; by Bonferroni's inequality
+/// all five hold together with probability ≥ 1 − 5 × 1 %), and the noise σ estimated from
+/// the residuals within 10 % of the true 2 mm (its relative standard error from
+/// 3·2400 − 9·24 − 5 ≈ 7,000 degrees of freedom is 1/√(2·7000) = 0.85 %).
+///
+/// It failed (a_d 6 σ, μ 15 σ off, the noise 12 % high) while fits started from the
+/// prior's mean stayed on the sliding branch of bounces that rolled (crate::fit,
+/// "Starting point"), and while the outer iteration kept warm-started fits stuck there.
 #[test]
-#[ignore = "fails: a_d 0.4509 against 0.44 (6 sigma) and mu 0.289 against 0.30 (15 sigma); a_l, e_t, the height and the noise are recovered; cause not found"]
 fn identification_recovers_known_parameters() {
     let mut truth = Parameters::serra2016();
     truth.a_d = 0.44;
@@ -291,8 +309,7 @@ fn identification_recovers_known_parameters() {
     for (k, (name, value, sigma)) in (0..7).filter(|&k| io.free[k]).zip(id.free_parameters()) {
         assert!(sigma > 0.0 && sigma.is_finite());
         assert!(
-            (value - want[k]).abs() <= 1.96 * sigma.max(1e-12) + 1e-9
-                || (value - want[k]).abs() <= 3.0 * sigma,
+            (value - want[k]).abs() <= 2.58 * sigma,
             "{name}: {value} ± {sigma}, true {}",
             want[k]
         );
