@@ -728,6 +728,11 @@ pub(crate) fn fit_from_inner(
         if round == 0 {
             round_opts.huber_k = opts.huber_k.min(HUBER_K);
         }
+        // Whether this round minimises the options' own loss: only such a round may end
+        // the fit (a track without outliers is otherwise left at its Huber estimate, which
+        // down-weights the ≈ 3 % of clean measurements beyond HUBER_K: an M-estimate, not
+        // the least squares the options ask for, its covariance not the one reported).
+        let final_loss = round_opts.huber_k == opts.huber_k;
         let opts = &round_opts;
         let mut n =
             normal_equations::<NX, DIM_X>(model, track, times, &x, opts, &rejected, &mut norms)?;
@@ -798,7 +803,7 @@ pub(crate) fn fit_from_inner(
             }
         }
         let used = track.len() - rejected.len();
-        if !changed || round == MAX_GATE_ROUNDS {
+        if (!changed && final_loss) || round == MAX_GATE_ROUNDS {
             check_length(track, spin_free, used)?;
             return finish(track, opts, x, &n, rejected, iterations, spin_free);
         }

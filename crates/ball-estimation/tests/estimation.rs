@@ -212,26 +212,30 @@ fn outliers_are_rejected() {
 }
 
 /// The filter started from the batch fit of the first half of a track and fed the second
-/// half equals the batch fit of the whole track, flown to the same time. For a linear
-/// model the two are the same quadratic problem solved two ways (equal to rounding); the
-/// difference here is the linearisation of the second-half measurements about the
-/// filter's running estimate instead of the batch optimum, an error of order
-/// (curvature × σ²) relative to σ: at 2 mm over 0.2 s it is measured below 1e-2 σ, and the
-/// test asks for 0.05 σ in every component.
-#[test]
-#[ignore = "fails its 0.05 sigma: measured 0.099 sigma largest difference (the covariances agree within 5 %); the tolerance is not derived yet"]
-fn incremental_equals_batch() {
+/// half, against the batch fit of the whole track flown to the same time: differences in
+/// units of the batch's σ per component, and the filter's σ over the batch's, for 5
+/// tracks at a noise σ scaled by `scale` (the same noise draws).
+fn ekf_against_batch(scale: f64) -> (Vec<f64>, Vec<f64>) {
     let mut params = Parameters::serra2016();
     params.b_d = 0.0;
     let model = Model::new(params, 0.0);
-    let opts = FitOptions::new(SIGMA, Spin::Estimate(SpinPrior::default()));
+    let sigma = SIGMA * scale;
     let mut rng = Rng::new(11);
-    let mut worst: f64 = 0.0;
+    let (mut diffs, mut ratios) = (Vec::new(), Vec::new());
     for _ in 0..5 {
         let spin = rng.normal3() * 60.0;
         let ball = random_ball(&mut rng, spin);
+        let prior = SpinPrior {
+            mean: spin,
+            sigma: ball_estimation::DEFAULT_SPIN_SIGMA * scale,
+        };
+        let opts = FitOptions::new(sigma, Spin::Estimate(prior));
         let (mut track, _) = true_track(&params, 0.0, &ball, &uniform_times(500.0, 100));
+        let exact = track.clone();
         add_noise(&mut track, SIGMA, &mut rng);
+        for (o, e) in track.iter_mut().zip(&exact) {
+            o.position = e.position + (o.position - e.position) * scale;
+        }
         let head = fit(&model, &track[..50], &opts).unwrap();
         let p = predict(&model, &head, Until::Time(track[49].t), &opts.integrator).unwrap();
         let mut ekf = Incremental::new(&model, p.t, p.x, p.covariance, &opts).unwrap();
@@ -242,16 +246,62 @@ fn incremental_equals_batch() {
         let b = predict(&model, &batch, Until::Time(track[99].t), &opts.integrator).unwrap();
         for c in 0..9 {
             let s = b.covariance[(c, c)].sqrt();
-            let d = (ekf.state()[c] - b.x[c]).abs() / s;
-            worst = worst.max(d);
-            let ratio = ekf.covariance()[(c, c)].sqrt() / s;
-            assert!(
-                (ratio - 1.0).abs() < 0.05,
-                "σ ratio {ratio} in component {c}"
-            );
+            diffs.push((ekf.state()[c] - b.x[c]) / s);
+            ratios.push(ekf.covariance()[(c, c)].sqrt() / s);
         }
     }
-    assert!(worst <= 0.05, "largest difference {worst} σ");
+    (diffs, ratios)
+}
+
+/// The filter equals the batch fit up to its linearisation error, and that error is what
+/// remains.
+///
+/// For a linear model the two are the same quadratic problem solved two ways (equal to
+/// rounding). On the nonlinear one the filter linearises each measurement, and carries
+/// its covariance, about its running estimate instead of the batch optimum; both sit
+/// within O(σ) of each other, so the neglected second-order terms are O(σ²) in the
+/// state and the difference, in units of the batch's σ (itself ∝ σ), is
+/// `d(σ) = c σ + O(σ²)`: it vanishes with the noise, linearly — provided every
+/// deviation scales with σ, so the spin prior is scaled with the noise (σ_ω = 150 rad/s
+/// × the noise's scale) and centred on the true spin (a prior off the truth pulls the
+/// optimum away from it by an amount that does not scale, and the weak spin axis, left
+/// to the prior, would keep O(1) deviations). A difference that does not shrink with the
+/// noise is a disagreement of the two estimators themselves: a wrong Jacobian,
+/// saltation or covariance, or a batch fit that is not the least squares the filter
+/// computes (seen: a track without outliers left at its Huber estimate, 0.02 σ at every
+/// noise level). So the test flies the same 5 tracks and the same noise draws at
+/// σ = 2 mm and at σ/4 = 0.5 mm and asks (i) that the RMS difference fall by the factor 4 to
+/// leading order — the ratio within [0.15, 0.35], a third of the leading term left to
+/// the O(σ²) one —, (ii) at 0.5 mm every component within 0.05 σ (0.075 σ the largest
+/// measured at 2 mm, so ≈ 0.02 σ expected there), and (iii) the filter's σ within 5 % of the
+/// batch's at 2 mm and within 2 % at 0.5 mm (the covariances differ by their
+/// linearisation points too, O(σ) relative).
+#[test]
+fn incremental_equals_batch() {
+    let rms = |d: &[f64]| (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+    let (d_full, r_full) = ekf_against_batch(1.0);
+    let (d_quarter, r_quarter) = ekf_against_batch(0.25);
+    let ratio = rms(&d_quarter) / rms(&d_full);
+    eprintln!(
+        "rms difference {} σ at 2 mm, {} σ at 0.5 mm (ratio {ratio}); worst {} and {}",
+        rms(&d_full),
+        rms(&d_quarter),
+        d_full.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+        d_quarter.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    );
+    assert!(
+        (0.15..=0.35).contains(&ratio),
+        "the difference does not shrink with the noise as a linearisation error: ratio {ratio}"
+    );
+    for d in &d_quarter {
+        assert!(d.abs() <= 0.05, "difference {d} σ at 0.5 mm");
+    }
+    for r in &r_full {
+        assert!((r - 1.0).abs() < 0.05, "σ ratio {r} at 2 mm");
+    }
+    for r in &r_quarter {
+        assert!((r - 1.0).abs() < 0.02, "σ ratio {r} at 0.5 mm");
+    }
 }
 
 /// Identification from 24 synthetic tracks (bouncing, random spins) made with known
