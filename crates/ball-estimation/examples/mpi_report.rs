@@ -116,6 +116,28 @@ fn main() {
             cv[1].sigma[k]
         );
     }
+    println!(
+        "\nThe intervals: {} (ball_estimation::identify, \"The intervals\").",
+        ball_estimation::identify::INTERVALS
+    );
+    println!(
+        "\n| parameter | σ model (all) | σ robust (all) | halves differ by | in σ model | in σ reported |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for k in (0..PARAMETER_NAMES.len()).filter(|&k| all.free[k]) {
+        let d = (te[k] - to[k]).abs();
+        let sm = cv[0].sigma_model[k].hypot(cv[1].sigma_model[k]);
+        let sr = cv[0].sigma[k].hypot(cv[1].sigma[k]);
+        println!(
+            "| {} | {:.5} | {:.5} | {:.5} | {:.1} | {:.1} |",
+            PARAMETER_NAMES[k],
+            all.sigma_model[k],
+            all.sigma_robust[k],
+            d,
+            d / sm,
+            d / sr
+        );
+    }
     let mut rms: Vec<f64> = all.tracks.iter().map(|r| r.rms).collect();
     let rejected: usize = all.tracks.iter().map(|r| r.fit.rejected.len()).sum();
     println!(

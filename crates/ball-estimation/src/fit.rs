@@ -324,17 +324,19 @@ pub fn detect_bounce(track: &[Observation]) -> Option<usize> {
 
 /// A start `(p, v)` at `track[0].t`: least squares of `p(τ) = c₀ + c₁ τ (+ c₂ τ²)` per
 /// horizontal axis and `c₀ + c₁ τ − g τ²/2` vertically through `track[..end]`.
-fn polynomial_start(track: &[Observation], g: f64) -> Result<SVector<f64, 6>, Error> {
+/// Also returns whether [`trim_outliers`] left no sample out.
+fn polynomial_start(track: &[Observation], g: f64) -> Result<(SVector<f64, 6>, bool), Error> {
     let t0 = track[0].t;
     let span = track[track.len() - 1].t - t0;
     let quad = track.len() >= 6 && span >= 0.1;
     let mut x = SVector::<f64, 6>::zeros();
     if track.len() == 1 {
         x.fixed_rows_mut::<3>(0).copy_from(&track[0].position);
-        return Ok(x);
+        return Ok((x, true));
     }
     let mut buf = [Observation::new(0.0, Vector3::zeros()); MAX_TRACK_LEN];
-    let used = match trim_outliers(track, g, t0, quad, &mut buf) {
+    let trimmed = trim_outliers(track, g, t0, quad, &mut buf);
+    let used = match trimmed {
         Some(m) => &buf[..m],
         None => track,
     };
@@ -345,7 +347,7 @@ fn polynomial_start(track: &[Observation], g: f64) -> Result<SVector<f64, 6>, Er
     };
     x.fixed_rows_mut::<3>(0).copy_from(&c[0]);
     x.fixed_rows_mut::<3>(3).copy_from(&c[1]);
-    Ok(x)
+    Ok((x, trimmed.is_none()))
 }
 
 /// Least squares of `p(τ) = c₀ + c₁ τ (+ c₂ τ² if `quad`)` per horizontal axis and
@@ -605,17 +607,22 @@ pub(crate) fn fit_impl(
         if let Spin::Known(w) = opts.spin {
             x0.fixed_rows_mut::<3>(6).copy_from(&w);
         }
-        if let Ok(f) = fit_from_inner(model, track, times, opts, x0, accept_unconverged) {
+        if let Ok(f) = fit_from_inner(model, track, times, opts, x0, true, accept_unconverged) {
             return Ok(f);
         }
     }
     let detected = detect_bounce(track);
     let pre = detected.unwrap_or(track.len());
-    let x6 = if pre >= 2 {
+    let (x6, clean) = if pre >= 2 {
         polynomial_start(&track[..pre], model.params.g)?
     } else {
         polynomial_start(track, model.params.g)?
     };
+    // The Huber first round guards against gross outliers; where no bounce was seen and
+    // the starting polynomial through the whole track found none (trim_outliers: nothing
+    // beyond 5 median residuals), there is none to guard against, and the fit starts
+    // with the options' loss (the gate still applies).
+    let robust_first = !(clean && detected.is_none());
     let x0 = start(x6);
     // Through a bounce, the spin is started both from the bounce seen in the data and from
     // the prior's mean (module docs, "Starting point"); the lower objective wins.
@@ -624,10 +631,26 @@ pub(crate) fn fit_impl(
         _ => None,
     };
     let Some(x_rolling) = rolling else {
-        return fit_from_inner(model, track, times, opts, x0, accept_unconverged);
+        return fit_from_inner(
+            model,
+            track,
+            times,
+            opts,
+            x0,
+            robust_first,
+            accept_unconverged,
+        );
     };
-    let first = fit_from_inner(model, track, times, opts, x_rolling, accept_unconverged);
-    let second = fit_from_inner(model, track, times, opts, x0, accept_unconverged);
+    let first = fit_from_inner(
+        model,
+        track,
+        times,
+        opts,
+        x_rolling,
+        true,
+        accept_unconverged,
+    );
+    let second = fit_from_inner(model, track, times, opts, x0, true, accept_unconverged);
     match (first, second) {
         (Ok(a), Ok(b)) => Ok(if objective(&b, opts) < objective(&a, opts) {
             b
@@ -705,14 +728,16 @@ fn rolling_spin_start(
     Some(x)
 }
 
-/// The iteration from `x0`; with `accept_unconverged`, the best point at the iteration cap is
-/// returned (identification's inner fits, which the outer iteration refines again).
+/// The iteration from `x0`, its first round with Huber's loss if `robust_first`; with
+/// `accept_unconverged`, the best point at the iteration cap is returned
+/// (identification's inner fits, which the outer iteration refines again).
 pub(crate) fn fit_from_inner(
     model: &Model,
     track: &[Observation],
     times: &[f64],
     opts: &FitOptions,
     x0: SVector<f64, 9>,
+    robust_first: bool,
     accept_unconverged: bool,
 ) -> Result<Fit, Error> {
     let spin_free = matches!(opts.spin, Spin::Estimate(_));
@@ -725,7 +750,7 @@ pub(crate) fn fit_from_inner(
         // gross outliers do not drag the fit to where the gate cannot see them; the later
         // rounds, with the outliers gated, with the options' loss.
         let mut round_opts = *opts;
-        if round == 0 {
+        if round == 0 && robust_first {
             round_opts.huber_k = opts.huber_k.min(HUBER_K);
         }
         // Whether this round minimises the options' own loss: only such a round may end

@@ -16,6 +16,29 @@
 //! `−(H̃ + λ diag H̃)⁻¹ g̃` is taken if it lowers the cost. The parameters' covariance is
 //! `H̃⁻¹ s²` with `s² = χ² / (3 n − 9 m − k)` (n measurements, m tracks, k free
 //! parameters): the camera's noise is estimated from the residuals, not assumed.
+//!
+//! # The intervals
+//!
+//! That covariance assumes what the noise estimate does: independent residuals of one
+//! variance, and a model that flies every track exactly. Recorded flights break both —
+//! a track's residuals are correlated along it (the model's misfit is smooth in time),
+//! and each ball and launch departs from the model in its own way — so the data hold
+//! fewer independent pieces of information than their 3 n numbers, and that covariance
+//! is too narrow (on the MPI flights the two cross-validation halves' a_l differed by
+//! ≈ 9 of its σ). So a second covariance treats each track as one independent unit: the
+//! cluster-robust (sandwich) estimate over tracks,
+//!
+//! ```text
+//! C_rob = m / (m − k) · H̃⁻¹ (Σ_i g̃_i g̃_iᵀ) H̃⁻¹,   g̃_i = g_θ,i − H_θx,i H_xx,i⁻¹ g_x,i
+//! ```
+//!
+//! (each track's score for the parameters with its own unknowns eliminated, at the
+//! optimum; `m / (m − k)` the usual small-sample factor), which is right whatever the
+//! correlation within a track and whatever the tracks' own departures, as long as the
+//! tracks are independent and there are many more of them than free parameters. The
+//! reported [`Identification::sigma`] is the larger of the two per parameter
+//! ([`INTERVALS`]); both are kept ([`Identification::sigma_model`],
+//! [`Identification::sigma_robust`]).
 //! [`cross_validate`] identifies on the even- and on the odd-numbered tracks apart, so
 //! that each track can be predicted with parameters it did not inform.
 
@@ -25,6 +48,9 @@ use crate::error::Error;
 use crate::fit::{Fit, FitOptions, Spin, fit_impl, objective};
 use crate::model::{DIM_K, Model, NK, NP, NX, PARAMETER_NAMES};
 use crate::track::{MAX_TRACK_LEN, Observation};
+
+/// What [`Identification::sigma`] is (the CLI's output says it in these words).
+pub const INTERVALS: &str = "the larger of the model-based sigma (residual noise scale) and the cluster-robust (sandwich over tracks) sigma, per parameter";
 
 /// Restarts of the outer iteration at most (see [`identify`]'s body).
 const MAX_RESTARTS: usize = 5;
@@ -68,8 +94,14 @@ pub struct TrackResult {
 pub struct Identification {
     /// The model with the identified values.
     pub model: Model,
-    /// 1σ of each of [`PARAMETER_NAMES`] (0 where fixed).
+    /// 1σ of each of [`PARAMETER_NAMES`] (0 where fixed): the larger of
+    /// [`Self::sigma_model`] and [`Self::sigma_robust`] (module docs, "The intervals").
     pub sigma: SVector<f64, NP>,
+    /// The model-based 1σ, `√(H̃⁻¹ s²)` (independent residuals of one variance).
+    pub sigma_model: SVector<f64, NP>,
+    /// The cluster-robust 1σ over tracks (0 where fixed; equal to the model's with fewer
+    /// tracks than free parameters + 1, where it is not defined).
+    pub sigma_robust: SVector<f64, NP>,
     /// Which were free.
     pub free: [bool; NP],
     /// The camera noise σ estimated from the residuals, m.
@@ -99,6 +131,8 @@ struct Outer {
     used: usize,
     h: SMatrix<f64, NP, NP>,
     g: SVector<f64, NP>,
+    /// Each track's reduced score `g̃_i` (module docs).
+    scores: Vec<SVector<f64, NP>>,
 }
 
 fn evaluate(
@@ -116,6 +150,7 @@ fn evaluate(
         used: 0,
         h: SMatrix::zeros(),
         g: SVector::zeros(),
+        scores: Vec::with_capacity(tracks.len()),
     };
     let mut norms = [0.0; MAX_TRACK_LEN];
     let mut times = [0.0; MAX_TRACK_LEN];
@@ -181,7 +216,9 @@ fn evaluate(
         let a = chol.solve(&hxt); // H_xx⁻¹ H_xθ
         let b = chol.solve(&gx);
         out.h += n.h.fixed_view::<NP, NP>(NX, NX) - hxt.transpose() * a;
-        out.g += n.g.fixed_rows::<NP>(NX) - hxt.transpose() * b;
+        let score = n.g.fixed_rows::<NP>(NX) - hxt.transpose() * b;
+        out.g += score;
+        out.scores.push(score);
         // A rejected measurement costs the gate's square: the outer cost is a truncated
         // quadratic, so that a step cannot lower it merely by rejecting more.
         out.cost += n.cost + f.rejected.len() as f64 * opts.fit.gate_k.min(1e3).powi(2);
@@ -312,12 +349,28 @@ pub fn identify(
             reason: "the tracks do not fix the free parameters",
         });
     };
-    let mut sigma = SVector::<f64, NP>::zeros();
+    let mut sigma_model = SVector::<f64, NP>::zeros();
     for i in 0..NP {
         if opts.free[i] {
-            sigma[i] = (cov[(i, i)] * s2).max(0.0).sqrt();
+            sigma_model[i] = (cov[(i, i)] * s2).max(0.0).sqrt();
         }
     }
+    let m = tracks.len();
+    let mut sigma_robust = sigma_model;
+    if m > k {
+        let mut meat = SMatrix::<f64, NP, NP>::zeros();
+        for g in &cur.scores {
+            let (_, g) = mask(&SMatrix::zeros(), g);
+            meat += g * g.transpose();
+        }
+        let c = cov * meat * cov * (m as f64 / (m - k) as f64);
+        for i in 0..NP {
+            if opts.free[i] {
+                sigma_robust[i] = c[(i, i)].max(0.0).sqrt();
+            }
+        }
+    }
+    let sigma = sigma_model.sup(&sigma_robust);
     let tracks_out = cur
         .fits
         .iter()
@@ -329,6 +382,8 @@ pub fn identify(
     Ok(Identification {
         model: current,
         sigma,
+        sigma_model,
+        sigma_robust,
         free: opts.free,
         noise_sigma: opts.fit.position_sigma * s2.sqrt(),
         tracks: tracks_out,

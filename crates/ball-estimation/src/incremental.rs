@@ -7,7 +7,8 @@
 //! state is still flown to its time). With `Q = 0` and the filter started from a batch
 //! fit of the first measurements, the filter is the recursive form of the batch
 //! least-squares problem: it equals [`crate::fit()`] over all measurements up to the
-//! linearisation error (tests/incremental.rs measures it).
+//! linearisation error (tests/estimation.rs, `incremental_equals_batch`, checks that it
+//! vanishes with the noise as one).
 //!
 //! A sliding window refitted at each measurement, warm-started from the previous fit
 //! flown on, was measured beside it (benches/estimation.rs, docs/PERFORMANCE.md): one

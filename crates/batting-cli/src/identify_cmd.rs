@@ -75,7 +75,8 @@ fn values(id: &Identification) -> Value {
         m.insert(
             PARAMETER_NAMES[k].to_string(),
             if id.free[k] {
-                json!({"value": theta[k], "sigma": s, "ci95": [theta[k] - 1.96 * s, theta[k] + 1.96 * s]})
+                json!({"value": theta[k], "sigma": s, "ci95": [theta[k] - 1.96 * s, theta[k] + 1.96 * s],
+                       "sigma_model": id.sigma_model[k], "sigma_robust": id.sigma_robust[k]})
             } else {
                 json!({"value": theta[k], "fixed": true})
             },
@@ -151,6 +152,7 @@ pub fn run(a: &IdentifyArgs) -> Result<String, Failure> {
         "tracks_file": name,
         "parameters": values(&all),
         "parameters_md": parameters_file(&Parameters::serra2016()),
+        "intervals": ball_estimation::identify::INTERVALS,
         "noise_sigma": all.noise_sigma,
         "iterations": all.iterations,
         "tracks": all.tracks.iter().zip(&ids).map(|(r, id)| json!({
@@ -211,6 +213,7 @@ pub fn run(a: &IdentifyArgs) -> Result<String, Failure> {
             val + 1.96 * sig
         );
     }
+    s += &format!("sigma: {}\n", ball_estimation::identify::INTERVALS);
     if let Some(cv) = out.get("cross_validation") {
         s += &format!(
             "cross-validation: median residual RMS in sample {:.2} mm, held out {:.2} / {:.2} mm (even / odd tracks)\n",
