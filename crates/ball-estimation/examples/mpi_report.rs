@@ -84,9 +84,28 @@ fn main() {
     let t = Instant::now();
     let cv = cross_validate(&start, &slices, &io).expect("cross-validation");
     println!(
-        "Cross-validation (two identifications): {:.2} s",
-        t.elapsed().as_secs_f64()
+        "Cross-validation (two identifications): {:.2} s; outer iterations {} and {}, costs {:.1} and {:.1}",
+        t.elapsed().as_secs_f64(),
+        cv[0].iterations,
+        cv[1].iterations,
+        cv[0].cost,
+        cv[1].cost
     );
+    if std::env::var_os("MPI_REPORT_CHECK_HALVES").is_some() {
+        // Each half again, started from the all-tracks values: a lower cost than from
+        // parameters.md's start would mean the half's identification stopped short.
+        let even: Vec<&[Observation]> = slices.iter().step_by(2).copied().collect();
+        let odd: Vec<&[Observation]> = slices.iter().skip(1).step_by(2).copied().collect();
+        for (name, half) in [("even", even), ("odd", odd)] {
+            let r = identify(&all.model, &half, &io).expect("half from the all-tracks values");
+            println!(
+                "  {name} half from the all-tracks values: cost {:.1}, {} iterations, {:?}",
+                r.cost,
+                r.iterations,
+                r.model.parameter_vector().as_slice()
+            );
+        }
+    }
     let theta0 = start.parameter_vector();
     println!("\n| parameter | parameters.md | all tracks (±1σ) | even half | odd half |");
     println!("|---|---|---|---|---|");
