@@ -371,6 +371,56 @@ fn identification_recovers_known_parameters() {
     );
 }
 
+/// The reported intervals cover a departure from the model that differs from track to
+/// track: 30 synthetic tracks, each bouncing on a table of its own restitution
+/// `e_t,i = 0.9 + 0.02 N(0, 1)` (a random effect no track's own unknowns can absorb: it
+/// acts only on the bounce's vertical speed). The identified e_t is then a weighted mean
+/// of the e_t,i, whose spread about 0.9 is ≈ 0.02/√30 = 0.0037 (more with unequal
+/// weights) on top of the measurement noise's, while the model-based σ sees the noise
+/// only (≈ 0.0005 with these tracks, the 24-track test's). The cluster-robust σ must
+/// estimate the whole: `√(σ_model² + 0.02²/30)` within [0.5, 1.6] times (the sandwich
+/// from 30 clusters has a relative standard error ≈ 1/√(2·30) = 13 %, so ±4 of them, and
+/// unequal weights raise the spread by ≲ 20 %); the reported σ is the larger of the two,
+/// and it covers the truth: |ê_t − 0.9| ≤ 2.58 σ.
+#[test]
+fn robust_intervals_cover_a_per_track_departure() {
+    let mut truth = Parameters::serra2016();
+    truth.b_d = 0.0;
+    truth.table_restitution = 0.9;
+    let mut rng = Rng::new(17);
+    let times = uniform_times(200.0, 100);
+    let m = 30;
+    let mut tracks: Vec<Vec<Observation>> = Vec::new();
+    for _ in 0..m {
+        let mut own = truth;
+        own.table_restitution = 0.9 + 0.02 * rng.normal();
+        let spin = rng.normal3() * 60.0;
+        let ball = random_ball(&mut rng, spin);
+        let (mut t, _) = true_track(&own, 0.0, &ball, &times);
+        add_noise(&mut t, SIGMA, &mut rng);
+        tracks.push(t);
+    }
+    let slices: Vec<&[Observation]> = tracks.iter().map(Vec::as_slice).collect();
+    let model = Model::new(truth, 0.0);
+    let mut io = IdentifyOptions::new(FitOptions::new(SIGMA, Spin::Estimate(SpinPrior::default())));
+    io.free = [false, false, false, false, true, false, false];
+    let id = identify(&model, &slices, &io).unwrap();
+    let (value, sm, sr, s) = (
+        id.model.parameter_vector()[4],
+        id.sigma_model[4],
+        id.sigma_robust[4],
+        id.sigma[4],
+    );
+    let expected = sm.hypot(0.02 / (m as f64).sqrt());
+    eprintln!("e_t {value}: sigma model {sm}, robust {sr} (expected {expected}), reported {s}");
+    assert!(
+        (0.5..=1.6).contains(&(sr / expected)),
+        "robust σ {sr} against {expected}"
+    );
+    assert_eq!(s, sm.max(sr));
+    assert!((value - 0.9).abs() <= 2.58 * s, "e_t {value} ± {s}");
+}
+
 /// Bad input gives the typed error that names it.
 #[test]
 fn bad_input_is_typed() {
