@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use batting_format::Scenario;
+use batting_format::overrides::ParameterOverrides;
 use batting_planner::request::{BackwardMethod, ContactModel};
 use batting_planner::{Plan, PlanRequest, PlannerParameters, plan};
 use batting_sim::simulate;
@@ -331,8 +332,15 @@ impl Case {
 }
 
 /// The scenario of one table's case: the given impact state flown back to t = 0.
-fn case_scenario(protocol: &Protocol, case: &PaperCase) -> Result<Scenario> {
-    let params = PlannerParameters::serra2016();
+fn case_scenario(
+    protocol: &Protocol,
+    case: &PaperCase,
+    overrides: Option<&ParameterOverrides>,
+) -> Result<Scenario> {
+    let params = match overrides {
+        Some(o) => o.apply(PlannerParameters::serra2016())?,
+        None => PlannerParameters::serra2016(),
+    };
     if protocol.epsilon != params.epsilon {
         bail!(
             "paper-tables.json's epsilon {} s differs from the planner's default {} s",
@@ -352,7 +360,7 @@ fn case_scenario(protocol: &Protocol, case: &PaperCase) -> Result<Scenario> {
         &ball_dynamics::FlightOptions::planning(),
     )?;
     // Built from JSON, so that fields the scenario gains later keep their defaults.
-    let json = serde_json::json!({
+    let mut json = serde_json::json!({
         "ball": {
             "position": v3(&start.position),
             "velocity": v3(&start.velocity),
@@ -365,6 +373,10 @@ fn case_scenario(protocol: &Protocol, case: &PaperCase) -> Result<Scenario> {
             "spin": { "y": case.spin_after_yz[0], "z": case.spin_after_yz[1] },
         },
     });
+    if let Some(o) = overrides {
+        // The same ball and table for the flight back above and for the plans.
+        json["parameters"] = serde_json::to_value(o)?;
+    }
     Ok(Scenario::from_json(&json.to_string())?)
 }
 
@@ -388,14 +400,18 @@ fn row(
     })
 }
 
-fn tables(reference: &Path, repetitions: usize) -> Result<Vec<Case>> {
+fn tables(
+    reference: &Path,
+    repetitions: usize,
+    overrides: Option<&ParameterOverrides>,
+) -> Result<Vec<Case>> {
     let paper: PaperTables = read_json(&reference.join("paper-tables.json"))?;
     paper
         .cases
         .iter()
         .map(|c| {
-            let scenario =
-                case_scenario(&paper.protocol, c).with_context(|| format!("case {}", c.name))?;
+            let scenario = case_scenario(&paper.protocol, c, overrides)
+                .with_context(|| format!("case {}", c.name))?;
             let r = |m, k, label| {
                 row(&scenario, m, k, repetitions)
                     .with_context(|| format!("case {}, row {label}", c.name))
@@ -536,17 +552,34 @@ pub struct Report {
     pub moving_paddle: MovingPaddleCheck,
     /// Plans per row behind each t_c.
     pub repetitions: usize,
+    /// The parameter overrides the tables' cases were flown and planned with (`None`:
+    /// parameters.md's values, as the paper's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<ParameterOverrides>,
 }
 
 /// Computes the report from the files in `<shared>/reference`; `repetitions` plans per row
 /// give the backward stage's median time.
 pub fn reproduce(shared: &Path, repetitions: usize) -> Result<Report> {
+    reproduce_with(shared, repetitions, None)
+}
+
+/// [`reproduce`], with Tables 3-5's cases flown back from their impact states and planned
+/// with `overrides` applied to parameters.md's values (a scenario's `"parameters"` object,
+/// as `batting identify --output` writes it); the Sec. 6.1 example and the moving-paddle
+/// reference keep the paper's values (they check our numbers against printed ones).
+pub fn reproduce_with(
+    shared: &Path,
+    repetitions: usize,
+    overrides: Option<ParameterOverrides>,
+) -> Result<Report> {
     let reference = reference_dir(shared)?;
     Ok(Report {
         example_6_1: example_6_1(&reference).context("Sec. 6.1 example")?,
-        cases: tables(&reference, repetitions).context("Tables 3-5")?,
+        cases: tables(&reference, repetitions, overrides.as_ref()).context("Tables 3-5")?,
         moving_paddle: moving_paddle(&reference).context("moving-paddle example")?,
         repetitions,
+        parameters: overrides,
     })
 }
 
@@ -652,6 +685,15 @@ impl Report {
                 e(r.dp_d)
             );
         }
+        if let Some(o) = &self.parameters {
+            // Only with --parameters: the default report stays as it was.
+            let text = serde_json::to_string(o).unwrap_or_default();
+            let _ = writeln!(
+                s,
+                "\nTables 3-5 below: each case's ball flown back from its impact state and planned \
+                 with these parameters over parameters.md's (the paper's rows are the paper's): {text}"
+            );
+        }
         for c in &self.cases {
             let _ = writeln!(s, "\n## Table {}: {}\n", c.table, c.name);
             let _ = writeln!(
@@ -724,5 +766,48 @@ impl Report {
                 / m.cost_rotational_expected.abs()),
         );
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `--parameters` reaches the tables' cases: overriding with parameters.md's own
+    /// values leaves every case's scenario's ball as it is, and another a_d moves the
+    /// ball flown back from the same impact state (less drag: a slower start).
+    #[test]
+    fn parameters_override_the_cases() -> Result<()> {
+        let reference = reference_dir(&shared_dir()?)?;
+        let paper: PaperTables = read_json(&reference.join("paper-tables.json"))?;
+        let base = PlannerParameters::serra2016().ball;
+        let same = ParameterOverrides {
+            a_d: Some(base.a_d),
+            a_l: Some(base.a_l),
+            ..ParameterOverrides::default()
+        };
+        let other = ParameterOverrides {
+            a_d: Some(0.4496),
+            ..ParameterOverrides::default()
+        };
+        for c in &paper.cases {
+            let plain = case_scenario(&paper.protocol, c, None)?;
+            let with_same = case_scenario(&paper.protocol, c, Some(&same))?;
+            let with_other = case_scenario(&paper.protocol, c, Some(&other))?;
+            let speed = |s: &Scenario| -> Result<f64> {
+                match s.to_request()?.ball {
+                    batting_planner::request::BallSource::State(b) => Ok(b.velocity.norm()),
+                    _ => bail!("the case's ball is a state"),
+                }
+            };
+            assert_eq!(speed(&plain)?, speed(&with_same)?, "case {}", c.name);
+            assert!(
+                speed(&with_other)? < speed(&plain)?,
+                "case {}: less drag needs a slower start",
+                c.name
+            );
+            assert_eq!(with_other.to_request()?.params.ball.a_d, 0.4496);
+        }
+        Ok(())
     }
 }
