@@ -687,7 +687,11 @@ impl Report {
         }
         if let Some(o) = &self.parameters {
             // Only with --parameters: the default report stays as it was.
-            let text = serde_json::to_string(o).unwrap_or_default();
+            let mut v = serde_json::to_value(o).unwrap_or_default();
+            if let Some(m) = v.as_object_mut() {
+                m.retain(|_, x| !x.is_null());
+            }
+            let text = v.to_string();
             let _ = writeln!(
                 s,
                 "\nTables 3-5 below: each case's ball flown back from its impact state and planned \
