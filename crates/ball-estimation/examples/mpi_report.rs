@@ -84,9 +84,28 @@ fn main() {
     let t = Instant::now();
     let cv = cross_validate(&start, &slices, &io).expect("cross-validation");
     println!(
-        "Cross-validation (two identifications): {:.2} s",
-        t.elapsed().as_secs_f64()
+        "Cross-validation (two identifications): {:.2} s; outer iterations {} and {}, costs {:.1} and {:.1}",
+        t.elapsed().as_secs_f64(),
+        cv[0].iterations,
+        cv[1].iterations,
+        cv[0].cost,
+        cv[1].cost
     );
+    if std::env::var_os("MPI_REPORT_CHECK_HALVES").is_some() {
+        // Each half again, started from the all-tracks values: a lower cost than from
+        // parameters.md's start would mean the half's identification stopped short.
+        let even: Vec<&[Observation]> = slices.iter().step_by(2).copied().collect();
+        let odd: Vec<&[Observation]> = slices.iter().skip(1).step_by(2).copied().collect();
+        for (name, half) in [("even", even), ("odd", odd)] {
+            let r = identify(&all.model, &half, &io).expect("half from the all-tracks values");
+            println!(
+                "  {name} half from the all-tracks values: cost {:.1}, {} iterations, {:?}",
+                r.cost,
+                r.iterations,
+                r.model.parameter_vector().as_slice()
+            );
+        }
+    }
     let theta0 = start.parameter_vector();
     println!("\n| parameter | parameters.md | all tracks (±1σ) | even half | odd half |");
     println!("|---|---|---|---|---|");
@@ -114,6 +133,28 @@ fn main() {
             cv[0].sigma[k],
             to[k],
             cv[1].sigma[k]
+        );
+    }
+    println!(
+        "\nThe intervals: {} (ball_estimation::identify, \"The intervals\").",
+        ball_estimation::identify::INTERVALS
+    );
+    println!(
+        "\n| parameter | σ model (all) | σ robust (all) | halves differ by | in σ model | in σ reported |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for k in (0..PARAMETER_NAMES.len()).filter(|&k| all.free[k]) {
+        let d = (te[k] - to[k]).abs();
+        let sm = cv[0].sigma_model[k].hypot(cv[1].sigma_model[k]);
+        let sr = cv[0].sigma[k].hypot(cv[1].sigma[k]);
+        println!(
+            "| {} | {:.5} | {:.5} | {:.5} | {:.1} | {:.1} |",
+            PARAMETER_NAMES[k],
+            all.sigma_model[k],
+            all.sigma_robust[k],
+            d,
+            d / sm,
+            d / sr
         );
     }
     let mut rms: Vec<f64> = all.tracks.iter().map(|r| r.rms).collect();

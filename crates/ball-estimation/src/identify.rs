@@ -16,15 +16,44 @@
 //! `−(H̃ + λ diag H̃)⁻¹ g̃` is taken if it lowers the cost. The parameters' covariance is
 //! `H̃⁻¹ s²` with `s² = χ² / (3 n − 9 m − k)` (n measurements, m tracks, k free
 //! parameters): the camera's noise is estimated from the residuals, not assumed.
+//!
+//! # The intervals
+//!
+//! That covariance assumes what the noise estimate does: independent residuals of one
+//! variance, and a model that flies every track exactly. Recorded flights break both —
+//! a track's residuals are correlated along it (the model's misfit is smooth in time),
+//! and each ball and launch departs from the model in its own way — so the data hold
+//! fewer independent pieces of information than their 3 n numbers, and that covariance
+//! is too narrow (on the MPI flights the two cross-validation halves' a_l differed by
+//! ≈ 9 of its σ). So a second covariance treats each track as one independent unit: the
+//! cluster-robust (sandwich) estimate over tracks,
+//!
+//! ```text
+//! C_rob = m / (m − k) · H̃⁻¹ (Σ_i g̃_i g̃_iᵀ) H̃⁻¹,   g̃_i = g_θ,i − H_θx,i H_xx,i⁻¹ g_x,i
+//! ```
+//!
+//! (each track's score for the parameters with its own unknowns eliminated, at the
+//! optimum; `m / (m − k)` the usual small-sample factor), which is right whatever the
+//! correlation within a track and whatever the tracks' own departures, as long as the
+//! tracks are independent and there are many more of them than free parameters. The
+//! reported [`Identification::sigma`] is the larger of the two per parameter
+//! ([`INTERVALS`]); both are kept ([`Identification::sigma_model`],
+//! [`Identification::sigma_robust`]).
 //! [`cross_validate`] identifies on the even- and on the odd-numbered tracks apart, so
 //! that each track can be predicted with parameters it did not inform.
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::Error;
-use crate::fit::{Fit, FitOptions, Spin, fit_impl};
+use crate::fit::{Fit, FitOptions, Spin, fit_impl, objective};
 use crate::model::{DIM_K, Model, NK, NP, NX, PARAMETER_NAMES};
 use crate::track::{MAX_TRACK_LEN, Observation};
+
+/// What [`Identification::sigma`] is (the CLI's output says it in these words).
+pub const INTERVALS: &str = "the larger of the model-based sigma (residual noise scale) and the cluster-robust (sandwich over tracks) sigma, per parameter";
+
+/// Restarts of the outer iteration at most (see [`identify`]'s body).
+const MAX_RESTARTS: usize = 5;
 
 /// Most tracks one identification takes.
 pub const MAX_TRACKS: usize = 10_000;
@@ -65,8 +94,14 @@ pub struct TrackResult {
 pub struct Identification {
     /// The model with the identified values.
     pub model: Model,
-    /// 1σ of each of [`PARAMETER_NAMES`] (0 where fixed).
+    /// 1σ of each of [`PARAMETER_NAMES`] (0 where fixed): the larger of
+    /// [`Self::sigma_model`] and [`Self::sigma_robust`] (module docs, "The intervals").
     pub sigma: SVector<f64, NP>,
+    /// The model-based 1σ, `√(H̃⁻¹ s²)` (independent residuals of one variance).
+    pub sigma_model: SVector<f64, NP>,
+    /// The cluster-robust 1σ over tracks (0 where fixed; equal to the model's with fewer
+    /// tracks than free parameters + 1, where it is not defined).
+    pub sigma_robust: SVector<f64, NP>,
     /// Which were free.
     pub free: [bool; NP],
     /// The camera noise σ estimated from the residuals, m.
@@ -96,6 +131,8 @@ struct Outer {
     used: usize,
     h: SMatrix<f64, NP, NP>,
     g: SVector<f64, NP>,
+    /// Each track's reduced score `g̃_i` (module docs).
+    scores: Vec<SVector<f64, NP>>,
 }
 
 fn evaluate(
@@ -103,6 +140,7 @@ fn evaluate(
     tracks: &[&[Observation]],
     opts: &IdentifyOptions,
     previous: Option<&[Fit]>,
+    cold_too: bool,
 ) -> Result<Outer, Error> {
     let spin_free = matches!(opts.fit.spin, Spin::Estimate(_));
     let mut out = Outer {
@@ -112,16 +150,29 @@ fn evaluate(
         used: 0,
         h: SMatrix::zeros(),
         g: SVector::zeros(),
+        scores: Vec::with_capacity(tracks.len()),
     };
     let mut norms = [0.0; MAX_TRACK_LEN];
     let mut times = [0.0; MAX_TRACK_LEN];
     for (i, track) in tracks.iter().enumerate() {
         let mut fo = opts.fit;
         fo.initial_guess = previous.map(|p| p[i].x);
-        let f = fit_impl(model, track, &fo, true).map_err(|e| Error::InTrack {
+        let in_track = |e| Error::InTrack {
             index: i,
             error: Box::new(e),
-        })?;
+        };
+        let mut f = fit_impl(model, track, &fo, true).map_err(in_track)?;
+        if cold_too && fo.initial_guess.is_some() {
+            // The warm fit may sit on the far side of a bounce's sliding/rolling switch
+            // that an earlier parameter set put it on; the fit from the data's own starts
+            // (crate::fit, "Starting point") is the other candidate, the lower wins.
+            fo.initial_guess = None;
+            if let Ok(c) = fit_impl(model, track, &fo, true)
+                && objective(&c, &opts.fit) < objective(&f, &opts.fit)
+            {
+                f = c;
+            }
+        }
         for (t, o) in times.iter_mut().zip(track.iter()) {
             *t = o.t;
         }
@@ -165,7 +216,9 @@ fn evaluate(
         let a = chol.solve(&hxt); // H_xx⁻¹ H_xθ
         let b = chol.solve(&gx);
         out.h += n.h.fixed_view::<NP, NP>(NX, NX) - hxt.transpose() * a;
-        out.g += n.g.fixed_rows::<NP>(NX) - hxt.transpose() * b;
+        let score = n.g.fixed_rows::<NP>(NX) - hxt.transpose() * b;
+        out.g += score;
+        out.scores.push(score);
         // A rejected measurement costs the gate's square: the outer cost is a truncated
         // quadratic, so that a step cannot lower it merely by rejecting more.
         out.cost += n.cost + f.rejected.len() as f64 * opts.fit.gate_k.min(1e3).powi(2);
@@ -213,8 +266,8 @@ pub fn identify(
         current.table.height = h;
     }
     let mut theta = current.parameter_vector();
-    let mut cur = evaluate(&current, tracks, opts, None)?;
-    let mut lambda = 1e-3;
+    let mut cur = evaluate(&current, tracks, opts, None, false)?;
+    let mut lambda: f64;
     let mut iterations = 0;
     let mask = |h: &SMatrix<f64, NP, NP>, g: &SVector<f64, NP>| {
         let (mut h, mut g) = (*h, *g);
@@ -232,10 +285,12 @@ pub fn identify(
     };
     // Each track's fit is warm-started from its previous one; a track can then stay in
     // the local minimum it found at the first, poor parameters. So, at convergence, every
-    // track is fitted again from its polynomial start, and the iteration goes on if that
-    // lowered the cost (at most 3 times).
+    // track is fitted again from its own starts as well (the lower of the two fits kept
+    // per track), and the iteration goes on, its damping reset, if that lowered the cost
+    // (at most MAX_RESTARTS times).
     let mut attempts = 0;
-    for _restart in 0..3 {
+    for _restart in 0..MAX_RESTARTS {
+        lambda = 1e-3;
         while iterations < opts.max_iterations && attempts < 4 * opts.max_iterations {
             attempts += 1;
             let (h, g) = mask(&cur.h, &cur.g);
@@ -254,7 +309,7 @@ pub fn identify(
             trial[4] = trial[4].clamp(0.0, 1.0);
             trial[5] = trial[5].max(0.0);
             let tm = current.with_parameter_vector(&trial);
-            let res = evaluate(&tm, tracks, opts, Some(&cur.fits));
+            let res = evaluate(&tm, tracks, opts, Some(&cur.fits), false);
             let next = match res {
                 Ok(n) if n.cost <= cur.cost => n,
                 _ => {
@@ -276,7 +331,7 @@ pub fn identify(
             }
         }
 
-        match evaluate(&current, tracks, opts, None) {
+        match evaluate(&current, tracks, opts, Some(&cur.fits), true) {
             Ok(cold) if cold.cost < cur.cost - 1e-6 * cur.cost.abs() => cur = cold,
             _ => break,
         }
@@ -294,12 +349,28 @@ pub fn identify(
             reason: "the tracks do not fix the free parameters",
         });
     };
-    let mut sigma = SVector::<f64, NP>::zeros();
+    let mut sigma_model = SVector::<f64, NP>::zeros();
     for i in 0..NP {
         if opts.free[i] {
-            sigma[i] = (cov[(i, i)] * s2).max(0.0).sqrt();
+            sigma_model[i] = (cov[(i, i)] * s2).max(0.0).sqrt();
         }
     }
+    let m = tracks.len();
+    let mut sigma_robust = sigma_model;
+    if m > k {
+        let mut meat = SMatrix::<f64, NP, NP>::zeros();
+        for g in &cur.scores {
+            let (_, g) = mask(&SMatrix::zeros(), g);
+            meat += g * g.transpose();
+        }
+        let c = cov * meat * cov * (m as f64 / (m - k) as f64);
+        for i in 0..NP {
+            if opts.free[i] {
+                sigma_robust[i] = c[(i, i)].max(0.0).sqrt();
+            }
+        }
+    }
+    let sigma = sigma_model.sup(&sigma_robust);
     let tracks_out = cur
         .fits
         .iter()
@@ -311,6 +382,8 @@ pub fn identify(
     Ok(Identification {
         model: current,
         sigma,
+        sigma_model,
+        sigma_robust,
         free: opts.free,
         noise_sigma: opts.fit.position_sigma * s2.sqrt(),
         tracks: tracks_out,

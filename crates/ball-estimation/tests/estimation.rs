@@ -158,8 +158,19 @@ fn bounce_instants_within_one_frame() {
 
 /// 5 % outliers (5-30 cm off) are rejected, and the estimate stays within 1σ (per state
 /// component, the clean fit's σ) of the clean fit's.
+///
+/// Why 1σ holds with margin: once the 10 outliers are rejected, the fit is the least
+/// squares fit of the other 190 samples, and its difference from the clean fit of all
+/// 200 is that of two nested estimates, with covariance `P₁₉₀ − P₂₀₀ ≈ P₂₀₀ · 10/190`:
+/// σ ≈ 0.23 of the clean fit's σ per component, so 1σ is 4.3 of its σ (90 comparisons,
+/// 9 components × 10 tracks: a chance failure has probability ≈ 90 × 1.7e-5 = 1.5e-3).
+///
+/// It failed (one track moved 7σ, another lost its bounce) while the bounce was
+/// detected in the data by two-frame slopes (at 500 Hz with 2 mm noise a noise wiggle or
+/// an outlier passed for a bounce at the track's start) and the starting polynomials took
+/// the outliers in: the fit started on the wrong branch of the bounce (crate::fit,
+/// "Starting point").
 #[test]
-#[ignore = "fails: the outliers are all rejected, but in one case of ten the estimate moved 7 sigma (x, 2.5 mm) from the clean fit's; not resolved"]
 fn outliers_are_rejected() {
     let mut params = Parameters::serra2016();
     params.b_d = 0.0;
@@ -201,26 +212,30 @@ fn outliers_are_rejected() {
 }
 
 /// The filter started from the batch fit of the first half of a track and fed the second
-/// half equals the batch fit of the whole track, flown to the same time. For a linear
-/// model the two are the same quadratic problem solved two ways (equal to rounding); the
-/// difference here is the linearisation of the second-half measurements about the
-/// filter's running estimate instead of the batch optimum, an error of order
-/// (curvature × σ²) relative to σ: at 2 mm over 0.2 s it is measured below 1e-2 σ, and the
-/// test asks for 0.05 σ in every component.
-#[test]
-#[ignore = "fails its 0.05 sigma: measured 0.099 sigma largest difference (the covariances agree within 5 %); the tolerance is not derived yet"]
-fn incremental_equals_batch() {
+/// half, against the batch fit of the whole track flown to the same time: differences in
+/// units of the batch's σ per component, and the filter's σ over the batch's, for 5
+/// tracks at a noise σ scaled by `scale` (the same noise draws).
+fn ekf_against_batch(scale: f64) -> (Vec<f64>, Vec<f64>) {
     let mut params = Parameters::serra2016();
     params.b_d = 0.0;
     let model = Model::new(params, 0.0);
-    let opts = FitOptions::new(SIGMA, Spin::Estimate(SpinPrior::default()));
+    let sigma = SIGMA * scale;
     let mut rng = Rng::new(11);
-    let mut worst: f64 = 0.0;
+    let (mut diffs, mut ratios) = (Vec::new(), Vec::new());
     for _ in 0..5 {
         let spin = rng.normal3() * 60.0;
         let ball = random_ball(&mut rng, spin);
+        let prior = SpinPrior {
+            mean: spin,
+            sigma: ball_estimation::DEFAULT_SPIN_SIGMA * scale,
+        };
+        let opts = FitOptions::new(sigma, Spin::Estimate(prior));
         let (mut track, _) = true_track(&params, 0.0, &ball, &uniform_times(500.0, 100));
+        let exact = track.clone();
         add_noise(&mut track, SIGMA, &mut rng);
+        for (o, e) in track.iter_mut().zip(&exact) {
+            o.position = e.position + (o.position - e.position) * scale;
+        }
         let head = fit(&model, &track[..50], &opts).unwrap();
         let p = predict(&model, &head, Until::Time(track[49].t), &opts.integrator).unwrap();
         let mut ekf = Incremental::new(&model, p.t, p.x, p.covariance, &opts).unwrap();
@@ -231,22 +246,75 @@ fn incremental_equals_batch() {
         let b = predict(&model, &batch, Until::Time(track[99].t), &opts.integrator).unwrap();
         for c in 0..9 {
             let s = b.covariance[(c, c)].sqrt();
-            let d = (ekf.state()[c] - b.x[c]).abs() / s;
-            worst = worst.max(d);
-            let ratio = ekf.covariance()[(c, c)].sqrt() / s;
-            assert!(
-                (ratio - 1.0).abs() < 0.05,
-                "σ ratio {ratio} in component {c}"
-            );
+            diffs.push((ekf.state()[c] - b.x[c]) / s);
+            ratios.push(ekf.covariance()[(c, c)].sqrt() / s);
         }
     }
-    assert!(worst <= 0.05, "largest difference {worst} σ");
+    (diffs, ratios)
+}
+
+/// The filter equals the batch fit up to its linearisation error, and that error is what
+/// remains.
+///
+/// For a linear model the two are the same quadratic problem solved two ways (equal to
+/// rounding). On the nonlinear one the filter linearises each measurement, and carries
+/// its covariance, about its running estimate instead of the batch optimum; both sit
+/// within O(σ) of each other, so the neglected second-order terms are O(σ²) in the
+/// state and the difference, in units of the batch's σ (itself ∝ σ), is
+/// `d(σ) = c σ + O(σ²)`: it vanishes with the noise, linearly — provided every
+/// deviation scales with σ, so the spin prior is scaled with the noise (σ_ω = 150 rad/s
+/// × the noise's scale) and centred on the true spin (a prior off the truth pulls the
+/// optimum away from it by an amount that does not scale, and the weak spin axis, left
+/// to the prior, would keep O(1) deviations). A difference that does not shrink with the
+/// noise is a disagreement of the two estimators themselves: a wrong Jacobian,
+/// saltation or covariance, or a batch fit that is not the least squares the filter
+/// computes (seen: a track without outliers left at its Huber estimate, 0.02 σ at every
+/// noise level). So the test flies the same 5 tracks and the same noise draws at
+/// σ = 2 mm and at σ/4 = 0.5 mm and asks (i) that the RMS difference fall by the factor 4 to
+/// leading order — the ratio within [0.15, 0.35], a third of the leading term left to
+/// the O(σ²) one —, (ii) at 0.5 mm every component within 0.05 σ (0.075 σ the largest
+/// measured at 2 mm, so ≈ 0.02 σ expected there), and (iii) the filter's σ within 5 % of the
+/// batch's at 2 mm and within 2 % at 0.5 mm (the covariances differ by their
+/// linearisation points too, O(σ) relative).
+#[test]
+fn incremental_equals_batch() {
+    let rms = |d: &[f64]| (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+    let (d_full, r_full) = ekf_against_batch(1.0);
+    let (d_quarter, r_quarter) = ekf_against_batch(0.25);
+    let ratio = rms(&d_quarter) / rms(&d_full);
+    eprintln!(
+        "rms difference {} σ at 2 mm, {} σ at 0.5 mm (ratio {ratio}); worst {} and {}",
+        rms(&d_full),
+        rms(&d_quarter),
+        d_full.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+        d_quarter.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    );
+    assert!(
+        (0.15..=0.35).contains(&ratio),
+        "the difference does not shrink with the noise as a linearisation error: ratio {ratio}"
+    );
+    for d in &d_quarter {
+        assert!(d.abs() <= 0.05, "difference {d} σ at 0.5 mm");
+    }
+    for r in &r_full {
+        assert!((r - 1.0).abs() < 0.05, "σ ratio {r} at 2 mm");
+    }
+    for r in &r_quarter {
+        assert!((r - 1.0).abs() < 0.02, "σ ratio {r} at 0.5 mm");
+    }
 }
 
 /// Identification from 24 synthetic tracks (bouncing, random spins) made with known
-/// parameters recovers each free parameter within its reported 95 % interval.
+/// parameters recovers the five free parameters within their reported intervals, jointly
+/// at 95 %: each within 2.58 σ (its two-sided 99 % interval; by Bonferroni's inequality
+/// all five hold together with probability ≥ 1 − 5 × 1 %), and the noise σ estimated from
+/// the residuals within 10 % of the true 2 mm (its relative standard error from
+/// 3·2400 − 9·24 − 5 ≈ 7,000 degrees of freedom is 1/√(2·7000) = 0.85 %).
+///
+/// It failed (a_d 6 σ, μ 15 σ off, the noise 12 % high) while fits started from the
+/// prior's mean stayed on the sliding branch of bounces that rolled (crate::fit,
+/// "Starting point"), and while the outer iteration kept warm-started fits stuck there.
 #[test]
-#[ignore = "fails: a_d 0.4509 against 0.44 (6 sigma) and mu 0.289 against 0.30 (15 sigma); a_l, e_t, the height and the noise are recovered; cause not found"]
 fn identification_recovers_known_parameters() {
     let mut truth = Parameters::serra2016();
     truth.a_d = 0.44;
@@ -291,8 +359,7 @@ fn identification_recovers_known_parameters() {
     for (k, (name, value, sigma)) in (0..7).filter(|&k| io.free[k]).zip(id.free_parameters()) {
         assert!(sigma > 0.0 && sigma.is_finite());
         assert!(
-            (value - want[k]).abs() <= 1.96 * sigma.max(1e-12) + 1e-9
-                || (value - want[k]).abs() <= 3.0 * sigma,
+            (value - want[k]).abs() <= 2.58 * sigma,
             "{name}: {value} ± {sigma}, true {}",
             want[k]
         );
@@ -302,6 +369,56 @@ fn identification_recovers_known_parameters() {
         "noise {}",
         id.noise_sigma
     );
+}
+
+/// The reported intervals cover a departure from the model that differs from track to
+/// track: 30 synthetic tracks, each bouncing on a table of its own restitution
+/// `e_t,i = 0.9 + 0.02 N(0, 1)` (a random effect no track's own unknowns can absorb: it
+/// acts only on the bounce's vertical speed). The identified e_t is then a weighted mean
+/// of the e_t,i, whose spread about 0.9 is ≈ 0.02/√30 = 0.0037 (more with unequal
+/// weights) on top of the measurement noise's, while the model-based σ sees the noise
+/// only (≈ 0.0005 with these tracks, the 24-track test's). The cluster-robust σ must
+/// estimate the whole: `√(σ_model² + 0.02²/30)` within [0.5, 1.6] times (the sandwich
+/// from 30 clusters has a relative standard error ≈ 1/√(2·30) = 13 %, so ±4 of them, and
+/// unequal weights raise the spread by ≲ 20 %); the reported σ is the larger of the two,
+/// and it covers the truth: |ê_t − 0.9| ≤ 2.58 σ.
+#[test]
+fn robust_intervals_cover_a_per_track_departure() {
+    let mut truth = Parameters::serra2016();
+    truth.b_d = 0.0;
+    truth.table_restitution = 0.9;
+    let mut rng = Rng::new(17);
+    let times = uniform_times(200.0, 100);
+    let m = 30;
+    let mut tracks: Vec<Vec<Observation>> = Vec::new();
+    for _ in 0..m {
+        let mut own = truth;
+        own.table_restitution = 0.9 + 0.02 * rng.normal();
+        let spin = rng.normal3() * 60.0;
+        let ball = random_ball(&mut rng, spin);
+        let (mut t, _) = true_track(&own, 0.0, &ball, &times);
+        add_noise(&mut t, SIGMA, &mut rng);
+        tracks.push(t);
+    }
+    let slices: Vec<&[Observation]> = tracks.iter().map(Vec::as_slice).collect();
+    let model = Model::new(truth, 0.0);
+    let mut io = IdentifyOptions::new(FitOptions::new(SIGMA, Spin::Estimate(SpinPrior::default())));
+    io.free = [false, false, false, false, true, false, false];
+    let id = identify(&model, &slices, &io).unwrap();
+    let (value, sm, sr, s) = (
+        id.model.parameter_vector()[4],
+        id.sigma_model[4],
+        id.sigma_robust[4],
+        id.sigma[4],
+    );
+    let expected = sm.hypot(0.02 / (m as f64).sqrt());
+    eprintln!("e_t {value}: sigma model {sm}, robust {sr} (expected {expected}), reported {s}");
+    assert!(
+        (0.5..=1.6).contains(&(sr / expected)),
+        "robust σ {sr} against {expected}"
+    );
+    assert_eq!(s, sm.max(sr));
+    assert!((value - 0.9).abs() <= 2.58 * s, "e_t {value} ± {s}");
 }
 
 /// Bad input gives the typed error that names it.

@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use batting_planner::Error;
 use batting_planner::params::PlannerParameters;
 
+use crate::overrides::ParameterOverrides;
 use crate::scenario::{BallInput, ImpactSpec, Scenario, SpinYz, TargetSpec};
 
 /// The ball's state at a planned impact and the wanted return, world frame, SI units.
@@ -37,6 +38,20 @@ impl Scenario {
     /// Errors: [`Error::InvalidField`] on `impact.time` when t_i is not finite and > 0, and
     /// the flight's error when the backward flight fails.
     pub fn from_impact_state(state: &ImpactState) -> Result<Scenario, Error> {
+        Self::from_impact_state_with(state, None)
+    }
+
+    /// As [`Scenario::from_impact_state`], with the ball and table of `overrides` (applied to
+    /// the `serra2016` parameters) both for the flight back to t = 0 and as the scenario's
+    /// `"parameters"`, so that the ball planned is the ball flown. `None` is
+    /// [`Scenario::from_impact_state`].
+    ///
+    /// Errors: those of [`Scenario::from_impact_state`], and the overrides' own
+    /// ([`ParameterOverrides::apply`]).
+    pub fn from_impact_state_with(
+        state: &ImpactState,
+        overrides: Option<&ParameterOverrides>,
+    ) -> Result<Scenario, Error> {
         let t_i = state.impact_time;
         if !(t_i.is_finite() && t_i > 0.0) {
             return Err(Error::InvalidField {
@@ -44,7 +59,10 @@ impl Scenario {
                 reason: format!("{t_i} s must be finite and > 0"),
             });
         }
-        let params = PlannerParameters::serra2016();
+        let params = match overrides {
+            Some(o) => o.apply(PlannerParameters::serra2016())?,
+            None => PlannerParameters::serra2016(),
+        };
         let at_impact = BallState::new(
             state.impact_position,
             state.velocity_before,
@@ -75,7 +93,7 @@ impl Scenario {
             paddle: None,
             contact: None,
             method: None,
-            parameters: None,
+            parameters: overrides.cloned(),
             paddle_limits: None,
             robot: None,
         })
