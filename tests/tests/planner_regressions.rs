@@ -33,7 +33,7 @@ fn lands_or_names_the_reason(json: &str) {
                 "an Ok plan lands {d} m from its target (impact at z = {} m; the plan's own \
                  predicted landing is {} m from it)",
                 p.impact.ball_position.z,
-                (p.checks.landing_position - req.target).norm()
+                (p.checks.landing_position - req.target()).norm()
             );
         }
     }

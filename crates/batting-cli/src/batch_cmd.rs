@@ -9,7 +9,8 @@ use std::io::{IsTerminal, Read};
 use std::path::{Path, PathBuf};
 
 use batting_format::scenario::{ImpactSpec, WorkspaceSpec};
-use batting_planner::request::Objective;
+use batting_planner::Error;
+use batting_planner::request::{Objective, SpinAfter};
 use batting_sim::batch;
 use batting_sim::batch::{BallOutcome, BallRecord, BallResult, BatchConfig, Frame, Summary};
 use clap::{Args, ValueEnum};
@@ -171,34 +172,16 @@ fn config(a: &BatchArgs) -> Result<BatchConfig, Failure> {
             ));
         }
     };
-    let (impact, _) = spec.selection().map_err(|e| {
-        // The library names the scenario's fields; say which option that is.
-        Failure::usage(
-            e.to_string()
-                .replace("impact.plane_x", "--impact-plane")
-                .replace("impact.z_min", "--z-min")
-                .replace("impact.workspace", "--workspace"),
-        )
-    })?;
+    let (impact, _) = spec.selection().map_err(option_names)?;
     let mut c = BatchConfig::new(impact);
     if let Some(t) = &a.target {
         c = c.with_target(numbers::<3>(t, "--target")?);
     }
-    if !(a.flight_time.is_finite() && a.flight_time > 0.0) {
-        return Err(Failure::usage(format!(
-            "--flight-time: {} s must be finite and > 0",
-            a.flight_time
-        )));
-    }
     c.flight_time = a.flight_time;
-    for (v, name) in [(a.spin_y, "--spin-y"), (a.spin_z, "--spin-z")] {
-        if !v.is_finite() {
-            return Err(Failure::usage(format!(
-                "{name}: {v} is not a finite number"
-            )));
-        }
-    }
-    c.spin_after_yz = (a.spin_y, a.spin_z);
+    c.spin_after = SpinAfter {
+        y: a.spin_y,
+        z: a.spin_z,
+    };
     if let Some(path) = &a.robot {
         let text = read_input(path)?;
         let spec: batting_format::robot::RobotSpec = serde_json::from_str(&text)
@@ -210,10 +193,31 @@ fn config(a: &BatchArgs) -> Result<BatchConfig, Failure> {
         let arm = spec
             .load(dir)
             .map_err(|e| Failure::usage(format!("--robot {}: {e}", path.display())))?;
-        c.paddle = arm.paddle_start().map_err(Failure::from)?.into();
         c.robot = Some(arm);
     }
+    // The planner's request constructor checks every value.
+    c.check().map_err(option_names)?;
     Ok(c)
+}
+
+/// A library error on a batch setting, with the scenario's field names (which the library
+/// uses) replaced by the options that set them; bad input stays bad input (exit status 2).
+fn option_names(e: Error) -> Failure {
+    let bad = e.is_bad_input();
+    let text = e
+        .to_string()
+        .replace("impact.plane_x", "--impact-plane")
+        .replace("impact.z_min", "--z-min")
+        .replace("impact.workspace", "--workspace")
+        .replace("target.flight_time", "--flight-time")
+        .replace("target.spin.y", "--spin-y")
+        .replace("target.spin.z", "--spin-z")
+        .replace("target.position", "--target");
+    if bad {
+        Failure::usage(text)
+    } else {
+        Failure::failed(text)
+    }
 }
 
 /// Reads the whole input, bounded.

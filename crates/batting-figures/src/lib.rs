@@ -151,7 +151,7 @@ impl StrokeRun {
     /// flight to the contact, then the returned flight to the landing (on a miss, the
     /// incoming flight until [`MISS_TAIL`] after the planned impact).
     pub fn ball_samples(&self) -> Result<BallTrace, FigureError> {
-        let p = &self.request.params.ball;
+        let p = &self.request.params().ball;
         let opts = FlightOptions::planning();
         let (t0, s0) = self.plan.ball_start;
         let mut out = Vec::new();
@@ -418,7 +418,7 @@ pub fn write_figures(
             s.method = Some(method);
             s
         };
-        let own = run.request.method;
+        let own = run.request.method();
         let other = match own {
             BackwardMethod::Full => BackwardMethod::Liu,
             BackwardMethod::Liu => BackwardMethod::Full,
@@ -789,8 +789,8 @@ pub fn paths_figure(run: &StrokeRun, title: &str, path: &Path) -> Result<(), Fig
         contact,
     } = run.ball_samples()?;
     let paddle = run.paddle_samples()?;
-    let start = run.request.paddle.position;
-    let target = run.request.target;
+    let start = run.request.paddle().position;
+    let target = run.request.target();
     let title = format!("{title}: paths of ball and paddle");
     let caption_ball = match run.report.outcome {
         Outcome::Returned => "ball (closed-loop simulation)",
@@ -1087,9 +1087,9 @@ pub fn ball_xyz_figure(
             what: "ball_xyz_figure",
             reason: format!("neither run was made: {e}"),
         })?;
-    let target = any.request.target;
-    let t_target = any.request.impact_time + any.request.flight_time;
-    let t_i = any.request.impact_time;
+    let target = any.request.target();
+    let t_target = any.request.impact_time() + any.request.flight_time();
+    let t_i = any.request.impact_time();
     struct Drawn {
         label: String,
         samples: Vec<(f64, Vector3<f64>)>,

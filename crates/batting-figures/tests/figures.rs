@@ -272,7 +272,7 @@ fn ours_lands_closer_than_liu_in_the_comparison_data() {
     s.method = Some(BackwardMethod::Full);
     let full = StrokeRun::new(&s).unwrap();
     assert_eq!(liu.report.outcome, Outcome::Returned);
-    let target = full.request.target;
+    let target = full.request.target();
     let end = |r: &StrokeRun| r.ball_samples().unwrap().samples.last().unwrap().1;
     let (d_liu, d_full) = ((end(&liu) - target).norm(), (end(&full) - target).norm());
     assert!(d_full < d_liu, "ours {d_full} m vs Liu {d_liu} m");

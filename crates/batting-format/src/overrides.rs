@@ -57,7 +57,6 @@ impl ParameterOverrides {
         };
         set(&mut p.ball.rho, self.rho);
         set(&mut p.ball.r, self.r);
-        set(&mut p.paddle.r, self.r);
         set(&mut p.ball.m, self.m);
         set(&mut p.ball.g, self.g);
         set(&mut p.ball.a_d, self.a_d);

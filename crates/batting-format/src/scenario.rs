@@ -13,13 +13,13 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use batting_planner::Error;
-use batting_planner::estimate::{MIN_SPIN_POINTS, MIN_SPIN_SPAN, SpinPrior};
+use batting_planner::estimate::SpinPrior;
 use batting_planner::impact::{DEFAULT_Z_MIN, ImpactSelection, PaddleLimits, Workspace};
-use batting_planner::limits::{HORIZON, MAX_DISTANCE, MAX_SPEED, MAX_SPIN};
 use batting_planner::params::PlannerParameters;
 pub use batting_planner::request::{BackwardMethod, ContactModel, Objective};
 use batting_planner::request::{
-    BallSource, MAX_TRACK_LEN, PaddleStart, PlanRequest, orientation_from_rows,
+    BallSource, MAX_TRACK_LEN, PaddleStart, PlanRequest, PlanRequestParts, SpinAfter, TrackSigmas,
+    orientation_from_rows,
 };
 
 use crate::overrides::ParameterOverrides;
@@ -294,66 +294,8 @@ impl Scenario {
     }
 }
 
-/// A finite vector whose norm is at most `max` (unit `unit`): a physical input within its
-/// documented bound ([`batting_planner::limits`]).
-fn bounded3(
-    v: &[f64; 3],
-    field: &'static str,
-    max: f64,
-    unit: &str,
-) -> Result<Vector3<f64>, Error> {
-    let x = finite3(v, field)?;
-    let norm = x.norm();
-    if norm > max {
-        return Err(Error::InvalidField {
-            field,
-            reason: format!(
-                "its magnitude {norm:.6e} {unit} exceeds the accepted {max} {unit} by {:.6e} {unit}",
-                norm - max
-            ),
-        });
-    }
-    Ok(x)
-}
-
-fn finite3(v: &[f64; 3], field: &'static str) -> Result<Vector3<f64>, Error> {
-    for (i, x) in v.iter().enumerate() {
-        if !x.is_finite() {
-            return Err(Error::InvalidField {
-                field,
-                reason: format!("component {i} is {x}, not a finite number"),
-            });
-        }
-    }
-    Ok(Vector3::new(v[0], v[1], v[2]))
-}
-
-fn finite(x: f64, field: &'static str) -> Result<f64, Error> {
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(Error::InvalidField {
-            field,
-            reason: format!("{x} is not a finite number"),
-        })
-    }
-}
-
-/// A track from which the spin is to be estimated: at least `MIN_SPIN_POINTS` points over
-/// at least `MIN_SPIN_SPAN` s.
-fn check_estimable(points: &[aero_solve::Measurement]) -> Result<(), Error> {
-    let span = points[points.len() - 1].time - points[0].time;
-    if points.len() < MIN_SPIN_POINTS || span < MIN_SPIN_SPAN {
-        return Err(Error::InvalidField {
-            field: "ball.track",
-            reason: format!(
-                "has {} points over {span:.4} s; estimating the spin (\"spin\": \"estimate\") \
-                 takes at least {MIN_SPIN_POINTS} points over at least {MIN_SPIN_SPAN} s",
-                points.len()
-            ),
-        });
-    }
-    Ok(())
+fn vec3(v: &[f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
 }
 
 impl Scenario {
@@ -367,17 +309,12 @@ impl Scenario {
             }),
             (BallSpin::Estimate(_), prior) => {
                 let mut out = SpinPrior::default();
+                // The values are checked by the request's constructor.
                 if let Some(p) = prior {
                     if let Some(m) = &p.mean {
-                        out.mean = bounded3(m, "ball.spin_prior.mean", MAX_SPIN, "rad/s")?;
+                        out.mean = vec3(m);
                     }
                     if let Some(s) = p.sigma {
-                        if !(s.is_finite() && s > 0.0 && s <= MAX_SPIN) {
-                            return Err(Error::InvalidField {
-                                field: "ball.spin_prior.sigma",
-                                reason: format!("{s} rad/s must be finite, > 0 and <= {MAX_SPIN}"),
-                            });
-                        }
                         out.sigma = s;
                     }
                 }
@@ -386,24 +323,25 @@ impl Scenario {
         }
     }
 
-    /// Validates every field and builds the planner's request; a relative `robot.urdf`
-    /// path is relative to the current directory (see [`Scenario::to_request_in`]).
+    /// Maps the scenario to the planner's request and checks it ([`PlanRequest::new`]);
+    /// a relative `robot.urdf` path is relative to the current directory (see
+    /// [`Scenario::to_request_in`]).
     pub fn to_request(&self) -> Result<PlanRequest, Error> {
         self.to_request_in(Path::new("."))
     }
 
-    /// Validates every field and builds the planner's request, reading a relative
-    /// `robot.urdf` path from `dir` (the scenario file's directory).
+    /// Maps the scenario to the planner's request, reading a relative `robot.urdf` path
+    /// from `dir` (the scenario file's directory), and checks it with the planner's one
+    /// constructor ([`PlanRequest::new`], whose errors name the scenario's fields). This
+    /// maps text to values and checks the text's structure only (which fields go together).
     pub fn to_request_in(&self, dir: &Path) -> Result<PlanRequest, Error> {
         let mut params = PlannerParameters::serra2016();
         if let Some(o) = &self.parameters {
             params = o.apply(params)?;
         }
-        params.validate()?;
-
         let spin_prior = self.spin_prior()?;
         let spin = match self.ball.spin {
-            BallSpin::Known(v) => bounded3(&v, "ball.spin", MAX_SPIN, "rad/s")?,
+            BallSpin::Known(v) => vec3(&v),
             BallSpin::Estimate(_) => Vector3::zeros(),
         };
         let ball = match (&self.ball.position, &self.ball.velocity, &self.ball.track) {
@@ -415,18 +353,11 @@ impl Scenario {
                         .into(),
                 });
             }
-            (Some(p), Some(v), None) => BallSource::State(ball_dynamics::BallState::new(
-                bounded3(p, "ball.position", MAX_DISTANCE, "m")?,
-                bounded3(v, "ball.velocity", MAX_SPEED, "m/s")?,
-                spin,
-            )),
+            (Some(p), Some(v), None) => {
+                BallSource::State(ball_dynamics::BallState::new(vec3(p), vec3(v), spin))
+            }
             (None, None, Some(track)) => {
-                if track.is_empty() {
-                    return Err(Error::InvalidField {
-                        field: "ball.track",
-                        reason: "is empty; give at least one measurement".into(),
-                    });
-                }
+                // The constructor caps the length; do not copy an over-long track first.
                 if track.len() > MAX_TRACK_LEN {
                     return Err(Error::InvalidField {
                         field: "ball.track",
@@ -436,56 +367,21 @@ impl Scenario {
                         ),
                     });
                 }
-                let mut points = Vec::with_capacity(track.len());
-                let mut last_t = f64::NEG_INFINITY;
-                for pt in track {
-                    let t = finite(pt.t, "ball.track[].t")?;
-                    if t <= last_t {
-                        return Err(Error::InvalidField {
-                            field: "ball.track[].t",
-                            reason: format!("times must increase strictly; {t} follows {last_t}"),
-                        });
-                    }
-                    last_t = t;
-                    let position =
-                        bounded3(&pt.position, "ball.track[].position", MAX_DISTANCE, "m")?;
-                    let velocity = match &pt.velocity {
-                        Some(v) => Some(bounded3(v, "ball.track[].velocity", MAX_SPEED, "m/s")?),
-                        None => None,
-                    };
-                    points.push(aero_solve::Measurement {
-                        time: t,
-                        position,
-                        velocity,
-                    });
-                }
-                let sigma = |x: Option<f64>, d: f64, field| match x {
-                    None => Ok(d),
-                    Some(s) if s.is_finite() && s > 0.0 => Ok(s),
-                    Some(s) => Err(Error::InvalidField {
-                        field,
-                        reason: format!("{s} must be finite and > 0"),
-                    }),
-                };
-                let sigmas = (
-                    sigma(
-                        self.ball.position_sigma,
-                        DEFAULT_POSITION_SIGMA,
-                        "ball.position_sigma",
-                    )?,
-                    sigma(
-                        self.ball.velocity_sigma,
-                        DEFAULT_VELOCITY_SIGMA,
-                        "ball.velocity_sigma",
-                    )?,
-                );
-                if spin_prior.is_some() {
-                    check_estimable(&points)?;
-                }
+                let points = track
+                    .iter()
+                    .map(|pt| aero_solve::Measurement {
+                        time: pt.t,
+                        position: vec3(&pt.position),
+                        velocity: pt.velocity.as_ref().map(vec3),
+                    })
+                    .collect();
                 BallSource::Track {
                     points,
                     spin,
-                    sigmas,
+                    sigmas: TrackSigmas {
+                        position: self.ball.position_sigma.unwrap_or(DEFAULT_POSITION_SIGMA),
+                        velocity: self.ball.velocity_sigma.unwrap_or(DEFAULT_VELOCITY_SIGMA),
+                    },
                     spin_prior,
                 }
             }
@@ -497,75 +393,34 @@ impl Scenario {
                 });
             }
         };
-
         let (impact, impact_time) = self.impact.selection()?;
-        if impact == ImpactSelection::Time && impact_time <= params.epsilon {
-            return Err(Error::InvalidField {
-                field: "impact.time",
-                reason: format!(
-                    "t_i = {impact_time} s must exceed epsilon = {} s (the trajectory ends epsilon before the impact)",
-                    params.epsilon
-                ),
-            });
-        }
-        if let (BallSource::Track { points, .. }, ImpactSelection::Time) = (&ball, impact) {
-            let last = points[points.len() - 1].time;
-            if last > impact_time - params.epsilon {
-                return Err(Error::InvalidField {
-                    field: "ball.track",
-                    reason: format!(
-                        "the last measurement (t = {last} s) must come before t_i - epsilon = {} s",
-                        impact_time - params.epsilon
-                    ),
-                });
-            }
-        }
-        let target = bounded3(&self.target.position, "target.position", MAX_DISTANCE, "m")?;
-        let flight_time = finite(self.target.flight_time, "target.flight_time")?;
-        if !(flight_time > 0.0 && flight_time <= HORIZON) {
-            return Err(Error::InvalidField {
-                field: "target.flight_time",
-                reason: format!(
-                    "{flight_time} s must lie in (0, {HORIZON}] s (the return is predicted \
-                     over at most {HORIZON} s)"
-                ),
-            });
-        }
-        let sy = finite(self.target.spin.y, "target.spin.y")?;
-        let sz = finite(self.target.spin.z, "target.spin.z")?;
         let robot = match &self.robot {
             None => None,
             Some(r) => Some(r.load(dir)?),
         };
-        let paddle = match (&self.paddle, &robot) {
-            (Some(_), Some(_)) => {
-                return Err(Error::InvalidField {
-                    field: "paddle",
-                    reason: "is not allowed with robot: the paddle starts where the arm's \
-                             start state puts it (robot.start)"
-                        .into(),
-                });
-            }
-            (None, Some(arm)) => arm.paddle_start()?.into(),
-            (None, None) => PaddleStart::paper(),
-            (Some(p), None) => PaddleStart {
-                position: bounded3(&p.position, "paddle.position", MAX_DISTANCE, "m")?,
+        let paddle = match &self.paddle {
+            None => None,
+            Some(p) => Some(PaddleStart {
+                position: vec3(&p.position),
                 orientation: orientation_from_rows(&p.orientation, "paddle.orientation")?,
-                velocity: finite3(&p.velocity, "paddle.velocity")?,
-                angular_velocity: finite3(&p.angular_velocity, "paddle.angular_velocity")?,
-            },
+                velocity: vec3(&p.velocity),
+                angular_velocity: vec3(&p.angular_velocity),
+            }),
         };
-        Ok(PlanRequest {
+        PlanRequest::new(PlanRequestParts {
             ball,
+            impact,
             impact_time,
-            target,
-            flight_time,
-            spin_after_yz: (sy, sz),
+            target: vec3(&self.target.position),
+            flight_time: self.target.flight_time,
+            spin_after: SpinAfter {
+                y: self.target.spin.y,
+                z: self.target.spin.z,
+            },
             paddle,
             contact: self.contact.unwrap_or_default(),
             method: self.method.unwrap_or_default(),
             params,
-            impact,
             limits: match &self.paddle_limits {
                 None => PaddleLimits::unlimited(),
                 Some(l) => l.limits()?,
@@ -576,8 +431,9 @@ impl Scenario {
 }
 
 impl ImpactSpec {
-    /// The validated selection, and the impact time for [`ImpactSelection::Time`] (0 for
-    /// the others, which choose it while planning).
+    /// The selection, and the impact time for [`ImpactSelection::Time`] (0 for the others,
+    /// which choose it while planning). Checks which fields go together; their values are
+    /// checked with the request's ([`PlanRequest::new`]).
     pub fn selection(&self) -> Result<(ImpactSelection, f64), Error> {
         if self.z_min.is_some() && self.plane_x.is_none() {
             return Err(Error::InvalidField {
@@ -586,29 +442,16 @@ impl ImpactSpec {
             });
         }
         match (self.time, self.plane_x, &self.workspace) {
-            (Some(t), None, None) => Ok((ImpactSelection::Time, finite(t, "impact.time")?)),
-            (None, Some(x), None) => {
-                let x = finite(x, "impact.plane_x")?;
-                let z_min = match self.z_min {
-                    Some(z) => finite(z, "impact.z_min")?,
-                    None => DEFAULT_Z_MIN,
-                };
-                Ok((ImpactSelection::Plane { x, z_min }, 0.0))
-            }
+            (Some(t), None, None) => Ok((ImpactSelection::Time, t)),
+            (None, Some(x), None) => Ok((
+                ImpactSelection::Plane {
+                    x,
+                    z_min: self.z_min.unwrap_or(DEFAULT_Z_MIN),
+                },
+                0.0,
+            )),
             (None, None, Some(w)) => {
-                let min = finite3(&w.min, "impact.workspace.min")?;
-                let max = finite3(&w.max, "impact.workspace.max")?;
-                for k in 0..3 {
-                    if min[k] >= max[k] {
-                        return Err(Error::InvalidField {
-                            field: "impact.workspace",
-                            reason: format!(
-                                "min[{k}] = {} m must be below max[{k}] = {} m",
-                                min[k], max[k]
-                            ),
-                        });
-                    }
-                }
+                let (min, max) = (vec3(&w.min), vec3(&w.max));
                 let objective = w.objective.unwrap_or_default();
                 Ok((
                     ImpactSelection::Workspace(Workspace {

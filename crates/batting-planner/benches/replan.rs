@@ -56,7 +56,7 @@ impl Case {
         let req = request();
         let mut replanner = Box::new(Replanner::new());
         let first = replanner
-            .plan_from(0.0, &req.paddle, &req, None, &WarmGuess::default())
+            .plan_from(0.0, &req.paddle(), &req, None, &WarmGuess::default())
             .unwrap()
             .plan;
         let (_, landing) = replanner.landing_sensitivity().unwrap();
@@ -72,11 +72,11 @@ impl Case {
             shooting: first.motion.trajectory.shooting_guess_at(t_now).ok(),
             landing: Some(landing),
         };
-        let BallSource::State(s0) = &req.ball else {
+        let BallSource::State(s0) = &req.ball() else {
             unreachable!()
         };
         let truth =
-            ball_dynamics::propagate(&req.params.ball, s0, t_now, &FlightOptions::planning())
+            ball_dynamics::propagate(&req.params().ball, s0, t_now, &FlightOptions::planning())
                 .unwrap()
                 .0;
         let mut refined = truth;
@@ -114,13 +114,17 @@ impl Case {
             shooting: previous.motion.trajectory.shooting_guess_at(t_now).ok(),
             landing: Some(landing),
         };
-        let BallSource::State(s0) = &case.req.ball else {
+        let BallSource::State(s0) = &case.req.ball() else {
             unreachable!()
         };
-        let truth =
-            ball_dynamics::propagate(&case.req.params.ball, s0, t_now, &FlightOptions::planning())
-                .unwrap()
-                .0;
+        let truth = ball_dynamics::propagate(
+            &case.req.params().ball,
+            s0,
+            t_now,
+            &FlightOptions::planning(),
+        )
+        .unwrap()
+        .0;
         let mut refined = truth;
         refined.position += Vector3::new(4e-4, -3e-4, 2e-4);
         refined.velocity += Vector3::new(3e-3, -2e-3, 2e-3);
@@ -148,7 +152,7 @@ fn main() {
     let first = own
         .plan_from(
             0.0,
-            &case.req.paddle,
+            &case.req.paddle(),
             &case.req,
             None,
             &WarmGuess::default(),

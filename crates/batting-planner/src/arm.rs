@@ -191,9 +191,8 @@ pub fn joint_plan(arm: &Arm, solution: &ImpactSolution) -> Result<JointPlan, Err
     let robot = arm.robot();
     // `Robot::impact` always returns the checked stroke (its cost is the stroke's).
     let Some(stroke) = solution.stroke else {
-        return Err(Error::InvalidField {
-            field: "robot",
-            reason: "the impact solution carries no joint stroke".into(),
+        return Err(Error::Internal {
+            what: "the arm's impact solution carries no joint stroke".into(),
         });
     };
     let end = stroke.end_time();

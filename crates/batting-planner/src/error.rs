@@ -10,13 +10,45 @@ pub enum Error {
     /// the field, line and column).
     #[error("scenario: {0}")]
     Parse(String),
-    /// A field has a value out of range.
+    /// Bad input: a field has a value out of range, or the request asks for what the
+    /// planner does not do (the CLI's exit status 2).
     #[error("{field}: {reason}")]
     InvalidField {
         /// The field's path in the scenario, e.g. `impact.time`.
         field: &'static str,
         /// What is wrong and by how much.
         reason: String,
+    },
+    /// A physical outcome: the request is valid, but no plan achieves it (the return would
+    /// pass the target's height rising, the returned ball never comes down within the
+    /// horizon, the ball is below the floor at the impact). `field` is the request's field
+    /// whose value leads there, by its scenario path (the CLI's exit status 1).
+    #[error("{field}: {reason}")]
+    NoPlan {
+        /// The field's path in the scenario, e.g. `target.flight_time`.
+        field: &'static str,
+        /// What happens, with the times and distances.
+        reason: String,
+    },
+    /// A replanned trajectory does not start at the commanded state (a solver failure: the
+    /// trajectory's boundary conditions were not met to the tolerance).
+    #[error(
+        "replan continuity: the replanned trajectory starts {mismatch:.3e} away from the \
+         commanded state (tolerance {tolerance:e})"
+    )]
+    Discontinuous {
+        /// The distance of the trajectory's start from the commanded state (m, m/s and rad
+        /// combined as `stages::start_mismatch` does).
+        mismatch: f64,
+        /// The tolerance, `stages::CONTINUITY_TOLERANCE`.
+        tolerance: f64,
+    },
+    /// A broken invariant of the planner: a bug. Please report it with the request that
+    /// produced it (the CLI's exit status 1).
+    #[error("internal error: {what} (this is a bug, please report it)")]
+    Internal {
+        /// Which invariant broke.
+        what: String,
     },
     /// The paddle, following the plan, would meet the incoming ball before the impact.
     #[error(
@@ -89,7 +121,6 @@ pub enum Error {
     #[error("ball estimation: {0}")]
     Estimation(#[from] ball_estimation::Error),
     /// No paddle realises the wanted rebound.
-
     #[error("reset map: {0}")]
     Reset(#[from] reset_map::Error),
     /// The paddle trajectory could not be planned.
@@ -98,6 +129,14 @@ pub enum Error {
     /// The integrator failed.
     #[error("integration: {0}")]
     Integration(#[from] rk45::Error),
+}
+
+impl Error {
+    /// Whether the error is bad input (parse errors, invalid fields: the CLI's exit status
+    /// 2), rather than a physical outcome, a solver failure or a bug (exit status 1).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, Error::Parse(_) | Error::InvalidField { .. })
+    }
 }
 
 impl From<UnreturnableReason> for Error {

@@ -6,13 +6,14 @@ use nalgebra::Vector3;
 
 use crate::Error;
 use crate::params::PlannerParameters;
+use crate::request::{SpinAfter, TrackSigmas};
 
 /// Eq. (7) on a track: the fitted state at the last measurement, and the state at t_i.
 pub fn forward_track(
     params: &ball_dynamics::Parameters,
     points: &[aero_solve::Measurement],
     spin: Vector3<f64>,
-    sigmas: (f64, f64),
+    sigmas: TrackSigmas,
     t_i: f64,
 ) -> Result<((f64, BallState), BallState), Error> {
     let pred = aero_solve::forward(params, points, &spin, t_i, &track_options(sigmas))?;
@@ -24,7 +25,7 @@ pub fn fit_track(
     params: &ball_dynamics::Parameters,
     points: &[aero_solve::Measurement],
     spin: Vector3<f64>,
-    sigmas: (f64, f64),
+    sigmas: TrackSigmas,
 ) -> Result<(f64, BallState), Error> {
     fit_track_from(params, points, spin, sigmas, None)
 }
@@ -35,7 +36,7 @@ pub fn fit_track_from(
     params: &ball_dynamics::Parameters,
     points: &[aero_solve::Measurement],
     spin: Vector3<f64>,
-    sigmas: (f64, f64),
+    sigmas: TrackSigmas,
     guess: Option<&BallState>,
 ) -> Result<(f64, BallState), Error> {
     let opts = aero_solve::TrackOptions {
@@ -46,9 +47,9 @@ pub fn fit_track_from(
     Ok((fit.time, fit.state))
 }
 
-/// The track fit's options for measurement noise (m, m/s).
-pub fn track_options(sigmas: (f64, f64)) -> aero_solve::TrackOptions {
-    aero_solve::TrackOptions::new(sigmas.0, sigmas.1)
+/// The track fit's options for the measurement noise.
+pub fn track_options(sigmas: TrackSigmas) -> aero_solve::TrackOptions {
+    aero_solve::TrackOptions::new(sigmas.position, sigmas.velocity)
 }
 
 /// The backward solution's request (eq. 8) for the ball in `impact` and the wanted return.
@@ -56,7 +57,7 @@ pub fn request(
     impact: &BallState,
     target: &Vector3<f64>,
     flight_time: f64,
-    spin_yz: (f64, f64),
+    spin_after: SpinAfter,
 ) -> aero_solve::BackwardRequest {
     aero_solve::BackwardRequest {
         impact_position: impact.position,
@@ -64,8 +65,8 @@ pub fn request(
         spin_before: impact.spin,
         target: *target,
         flight_time,
-        spin_after_y: spin_yz.0,
-        spin_after_z: spin_yz.1,
+        spin_after_y: spin_after.y,
+        spin_after_z: spin_after.z,
     }
 }
 
@@ -99,8 +100,8 @@ pub fn backward_liu(
     impact: &BallState,
     target: &Vector3<f64>,
     flight_time: f64,
-    spin_yz: (f64, f64),
+    spin_after: SpinAfter,
 ) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
-    let sol = aero_solve::liu_backward(&p.ball, &request(impact, target, flight_time, spin_yz))?;
+    let sol = aero_solve::liu_backward(&p.ball, &request(impact, target, flight_time, spin_after))?;
     Ok((sol.velocity_after, sol.spin_after))
 }

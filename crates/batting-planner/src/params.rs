@@ -2,13 +2,38 @@
 
 use crate::Error;
 
+/// The paddle–ball rebound coefficients of eq. (5) (`reset_map::PaddleParameters` without
+/// the ball radius, which the planner keeps once, in the ball's parameters).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PaddleRebound {
+    /// Tangential coefficient `e_v` (dimensionless), in (0, 1].
+    pub e_v: f64,
+    /// Normal restitution `e_r` (dimensionless), in [0, 1].
+    pub e_r: f64,
+    /// Spin coefficient `e_w`, 1/m², > 0.
+    pub e_w: f64,
+}
+
+impl PaddleRebound {
+    /// The values of parameters.md (`reset_map::PaddleParameters::serra2016`).
+    pub fn serra2016() -> Self {
+        let p = reset_map::PaddleParameters::serra2016();
+        Self {
+            e_v: p.e_v,
+            e_r: p.e_r,
+            e_w: p.e_w,
+        }
+    }
+}
+
 /// The ball's, the paddle's and the stroke's parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlannerParameters {
     /// Ball, air and table (`ball-dynamics`).
     pub ball: ball_dynamics::Parameters,
-    /// Paddle rebound coefficients (`reset-map`); its radius equals `ball.r`.
-    pub paddle: reset_map::PaddleParameters,
+    /// Paddle rebound coefficients (`reset-map`'s, without the ball radius: that is
+    /// `ball.r`, stored once; [`PlannerParameters::reset_parameters`] joins them).
+    pub paddle: PaddleRebound,
     /// Paddle disc radius, m (parameters.md: 0.075).
     pub paddle_radius: f64,
     /// The trajectory ends this long before the impact, s (Sec. 6.3: 0.02).
@@ -25,11 +50,21 @@ impl PlannerParameters {
     pub fn serra2016() -> Self {
         Self {
             ball: ball_dynamics::Parameters::serra2016(),
-            paddle: reset_map::PaddleParameters::serra2016(),
+            paddle: PaddleRebound::serra2016(),
             paddle_radius: 0.075,
             epsilon: 0.02,
             delta: 0.02,
             paddle_decay_rate: 50.0,
+        }
+    }
+
+    /// The reset map's parameters: the paddle's rebound coefficients with the ball's radius.
+    pub fn reset_parameters(&self) -> reset_map::PaddleParameters {
+        reset_map::PaddleParameters {
+            e_v: self.paddle.e_v,
+            e_r: self.paddle.e_r,
+            e_w: self.paddle.e_w,
+            r: self.ball.r,
         }
     }
 
@@ -49,7 +84,7 @@ impl PlannerParameters {
             }
             other => other?,
         }
-        match self.paddle.validate() {
+        match self.reset_parameters().validate() {
             Err(reset_map::Error::InvalidParameter { name, value, range }) => {
                 return Err(Error::InvalidField {
                     field: parameter_field(name),
@@ -57,15 +92,6 @@ impl PlannerParameters {
                 });
             }
             other => other?,
-        }
-        if self.paddle.r != self.ball.r {
-            return Err(Error::InvalidField {
-                field: "parameters.r",
-                reason: format!(
-                    "the paddle's ball radius {} m differs from the ball's {} m",
-                    self.paddle.r, self.ball.r
-                ),
-            });
         }
         let check = |field: &'static str, x: f64, lo_exclusive: f64| {
             if x.is_finite() && x > lo_exclusive {

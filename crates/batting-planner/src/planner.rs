@@ -133,9 +133,8 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         }
         // The hybrid path is built whenever free flight is not: this arm is never taken.
         (None, None, _) => {
-            return Err(Error::InvalidField {
-                field: "impact",
-                reason: "no prediction of the incoming ball was made".into(),
+            return Err(Error::Internal {
+                what: "no prediction of the incoming ball was made".into(),
             });
         }
     };

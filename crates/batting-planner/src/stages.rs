@@ -241,12 +241,7 @@ pub(crate) fn stroke_from(
             };
             let sol = aero_solve::backward(
                 &p.ball,
-                &layers::request(
-                    impact_state,
-                    &req.target,
-                    req.flight_time,
-                    req.spin_after_yz,
-                ),
+                &layers::request(impact_state, &req.target, req.flight_time, req.spin_after),
                 &aero_solve::BackwardOptions {
                     landing_tolerance,
                     initial_guess,
@@ -280,7 +275,7 @@ pub(crate) fn stroke_from(
                 impact_state,
                 &req.target,
                 req.flight_time,
-                req.spin_after_yz,
+                req.spin_after,
             )?;
             (v, None, None)
         }
@@ -290,13 +285,13 @@ pub(crate) fn stroke_from(
     // Reset-map inverse, eqs. (9)-(10).
     let t0 = Instant::now();
     let paddle = reset_map::inverse(
-        &p.paddle,
+        &p.reset_parameters(),
         &reset_map::InverseRequest {
             velocity_before: impact_state.velocity,
             spin_before: impact_state.spin,
             velocity_after: v_after,
-            spin_after_y: req.spin_after_yz.0,
-            spin_after_z: req.spin_after_yz.1,
+            spin_after_y: req.spin_after.y,
+            spin_after_z: req.spin_after.z,
         },
     )?;
     let reset_us = micros(t0);
@@ -335,12 +330,9 @@ pub(crate) fn stroke_from(
             mismatch = start_mismatch(&trajectory, start)?;
         }
         if mismatch > CONTINUITY_TOLERANCE {
-            return Err(Error::InvalidField {
-                field: "paddle",
-                reason: format!(
-                    "the replanned trajectory starts {mismatch:.3e} away from the commanded \
-                     state (tolerance {CONTINUITY_TOLERANCE:e})"
-                ),
+            return Err(Error::Discontinuous {
+                mismatch,
+                tolerance: CONTINUITY_TOLERANCE,
             });
         }
     }
@@ -404,7 +396,8 @@ pub(crate) fn known_ball_estimated(req: &PlanRequest) -> Result<KnownBall, Error
         ..
     } = &req.ball
     {
-        let (start, estimate) = crate::estimate::estimate_start(&p.ball, points, *prior, sigmas.0)?;
+        let (start, estimate) =
+            crate::estimate::estimate_start(&p.ball, points, *prior, sigmas.position)?;
         return Ok(((start, None), Some(estimate)));
     }
     Ok((known_ball_given(req)?, None))
@@ -445,7 +438,7 @@ pub(crate) fn check_above_floor(
     impact_state: &BallState,
 ) -> Result<(), Error> {
     if impact_state.position.z < table::FLOOR_Z + p.ball.r {
-        return Err(Error::InvalidField {
+        return Err(Error::NoPlan {
             field: "impact.time",
             reason: format!(
                 "the ball's centre is at z = {:.3} m at the impact, below the floor ({} m: the \
@@ -537,7 +530,7 @@ fn check_descending_arrival(
         BackwardMethod::Liu => v_after.z - req.params.ball.g * req.flight_time >= 0.0,
     };
     if rising {
-        return Err(Error::InvalidField {
+        return Err(Error::NoPlan {
             field: "target.flight_time",
             reason: format!(
                 "the return would pass the target's height rising at t_i + T = {:.3} s and come \
@@ -642,7 +635,7 @@ pub fn predict_return(
             StopReason::TimeLimit => break,
         }
     }
-    Err(Error::InvalidField {
+    Err(Error::NoPlan {
         field: "target.position",
         reason: format!(
             "the returned ball does not come down to z = {z_land} m within {HORIZON} s"

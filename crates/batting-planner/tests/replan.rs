@@ -55,16 +55,13 @@ fn motion_difference(a: &Plan, b: &Plan, t0: f64, t1: f64) -> f64 {
 }
 
 fn with_state(req: &PlanRequest, dp: Vector3<f64>, dv: Vector3<f64>) -> PlanRequest {
-    let BallSource::State(s) = &req.ball else {
+    let BallSource::State(s) = req.ball() else {
         unreachable!()
     };
     let mut s = *s;
     s.position += dp;
     s.velocity += dv;
-    PlanRequest {
-        ball: BallSource::State(s),
-        ..req.clone()
-    }
+    req.with_ball(BallSource::State(s)).unwrap()
 }
 
 #[test]
@@ -105,10 +102,10 @@ fn the_public_wrapper_is_replan_with_default_options() {
 
 /// The true ball at `t` (s).
 fn truth_at(req: &PlanRequest, t: f64) -> BallState {
-    let BallSource::State(s0) = &req.ball else {
+    let BallSource::State(s0) = req.ball() else {
         unreachable!()
     };
-    ball_dynamics::propagate(&req.params.ball, s0, t, &FlightOptions::planning())
+    ball_dynamics::propagate(&req.params().ball, s0, t, &FlightOptions::planning())
         .unwrap()
         .0
 }
@@ -176,7 +173,7 @@ fn the_landing_sensitivity_saves_the_backward_iterations() {
     let req = sec_6_1();
     let mut replanner = Replanner::new();
     let first = replanner
-        .plan_from(0.0, &req.paddle, &req, None, &WarmGuess::default())
+        .plan_from(0.0, &req.paddle(), &req, None, &WarmGuess::default())
         .unwrap()
         .plan;
     let (v, sensitivity) = replanner.landing_sensitivity().unwrap();
@@ -277,8 +274,9 @@ fn replans_outside_the_arc_are_typed_errors() {
         }
     }
     // A new impact time at or before t_now + ε.
-    let mut late = req.clone();
-    late.impact_time = 0.3;
+    let late = req
+        .with_impact(batting_planner::impact::ImpactSelection::Time, 0.3)
+        .unwrap();
     match replan(&first, 0.29, &late) {
         Err(Error::InvalidField { field, reason }) => {
             assert_eq!(field, "t_now");

@@ -3,9 +3,9 @@
 //! what a separate, tighter flight of the returned ball says.
 mod common;
 use ball_dynamics::{BallState, FlightOptions};
-use batting_planner::plan;
 use batting_planner::request::BackwardMethod;
 use batting_planner::stages::predict_return;
+use batting_planner::{PlanRequest, plan};
 use common::*;
 use nalgebra::Vector3;
 
@@ -22,17 +22,18 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
     for name in ["paper-6-1.json", "moving-paddle-example.json"] {
         let base = scenario(name).to_request().unwrap();
         for (spin_z, flight_time, dy) in [
-            (0.0, base.flight_time, 0.0),
-            (30.0, base.flight_time, 0.1),
-            (-40.0, base.flight_time * 1.15, -0.2),
-            (0.0, base.flight_time * 0.85, 0.15),
+            (0.0, base.flight_time(), 0.0),
+            (30.0, base.flight_time(), 0.1),
+            (-40.0, base.flight_time() * 1.15, -0.2),
+            (0.0, base.flight_time() * 0.85, 0.15),
         ] {
             for method in [BackwardMethod::Full, BackwardMethod::Liu] {
-                let mut req = base.clone();
-                req.spin_after_yz.1 = spin_z;
-                req.flight_time = flight_time;
-                req.target += Vector3::new(0.0, dy, 0.0);
-                req.method = method;
+                let mut parts = base.clone().into_parts();
+                parts.spin_after.z = spin_z;
+                parts.flight_time = flight_time;
+                parts.target += Vector3::new(0.0, dy, 0.0);
+                parts.method = method;
+                let req = PlanRequest::new(parts).unwrap();
                 let Ok(plan) = plan(&req) else { continue };
                 let i = &plan.impact;
                 let batting_planner::stages::ReturnPrediction {
@@ -40,10 +41,10 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
                     landing_position: p,
                     net_clearance: net,
                 } = predict_return(
-                    &req.params.ball,
+                    &req.params().ball,
                     &BallState::new(i.ball_position, i.ball_velocity_after, i.ball_spin_after),
                     i.time,
-                    req.target.z,
+                    req.target().z,
                     &tight,
                 )
                 .unwrap();
@@ -64,7 +65,7 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
                     (a, b) => assert_eq!(a, b, "{what}"),
                 }
                 if method == BackwardMethod::Full {
-                    assert!((c.landing_position - req.target).norm() < 1e-8, "{what}");
+                    assert!((c.landing_position - req.target()).norm() < 1e-8, "{what}");
                     assert!(c.net_clearance.is_some(), "{what}");
                 }
                 checked += 1;

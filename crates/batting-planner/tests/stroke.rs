@@ -11,18 +11,24 @@ fn commanded_motion_is_continuous_and_meets_the_impact() {
         let plan = plan(&req).unwrap();
         let m = &plan.motion;
         let t_i = plan.impact.time;
-        let eps = req.params.epsilon;
-        let delta = req.params.delta;
+        let eps = req.params().epsilon;
+        let delta = req.params().delta;
         // Start state equals the scenario's paddle.
         let s0 = m.eval(0.0).unwrap();
-        assert!((s0.position - req.paddle.position).norm() < 1e-12, "{name}");
-        assert!((s0.velocity - req.paddle.velocity).norm() < 1e-12, "{name}");
         assert!(
-            (s0.angular_velocity - req.paddle.angular_velocity).norm() < 1e-9,
+            (s0.position - req.paddle().position).norm() < 1e-12,
             "{name}"
         );
         assert!(
-            (s0.orientation.matrix() - req.paddle.orientation.matrix()).norm() < 1e-10,
+            (s0.velocity - req.paddle().velocity).norm() < 1e-12,
+            "{name}"
+        );
+        assert!(
+            (s0.angular_velocity - req.paddle().angular_velocity).norm() < 1e-9,
+            "{name}"
+        );
+        assert!(
+            (s0.orientation.matrix() - req.paddle().orientation.matrix()).norm() < 1e-10,
             "{name}"
         );
         // Phase boundaries: position, velocity, orientation continuous; ω → 0 at the arc's end.
@@ -43,19 +49,19 @@ fn commanded_motion_is_continuous_and_meets_the_impact() {
         // After the hold the velocity decays as exp(−μ τ).
         let tau = 0.03;
         let sd = m.eval(t_i + delta + tau).unwrap();
-        let expect = plan.paddle.velocity * (-req.params.paddle_decay_rate * tau).exp();
+        let expect = plan.paddle.velocity * (-req.params().paddle_decay_rate * tau).exp();
         assert!((sd.velocity - expect).norm() < 1e-12);
         // Radius-aware contact: the paddle plane is r from the ball centre at t_i.
         let n = plan.paddle.orientation * nalgebra::Vector3::z();
         let d = n.dot(&(plan.impact.ball_position - plan.paddle.position));
-        assert!((d - req.params.ball.r).abs() < 1e-12);
+        assert!((d - req.params().ball.r).abs() < 1e-12);
         // Predicted return lands on the target.
         assert!(
-            (plan.checks.landing_position - req.target).norm() < 1e-8,
+            (plan.checks.landing_position - req.target()).norm() < 1e-8,
             "{name}"
         );
         assert!(
-            (plan.checks.landing_time - (t_i + req.flight_time)).abs() < 1e-8,
+            (plan.checks.landing_time - (t_i + req.flight_time())).abs() < 1e-8,
             "{name}"
         );
     }
@@ -67,12 +73,12 @@ fn a_paddle_parked_in_the_balls_path_is_early_contact() {
     // t = 0.03 s: the swing starts slowly (cubic timing), so the ball runs into it.
     let mut sc = scenario("paper-6-1.json");
     let req0 = sc.to_request().unwrap();
-    let ball = match &req0.ball {
+    let ball = match &req0.ball() {
         batting_planner::request::BallSource::State(s) => *s,
         _ => unreachable!(),
     };
     let (mid, _) = ball_dynamics::propagate(
-        &req0.params.ball,
+        &req0.params().ball,
         &ball,
         0.03,
         &ball_dynamics::FlightOptions::planning(),

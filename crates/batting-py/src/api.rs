@@ -574,21 +574,10 @@ pub fn parse_balls(text: &str, frame: Frame) -> Result<Vec<batting_sim::batch::B
 /// The ball record type of a batch.
 pub type BallRecord = batting_sim::batch::BallRecord;
 
-/// The batch configuration of a validated request: the impact selection, target, flight
-/// time, spins, paddle, contact, method, parameters and limits of `req` (every ball then
-/// gets `req`'s settings with its own state, as the CLI's `batch`).
+/// The batch configuration of a checked request: everything of `req` but its ball (every
+/// ball then gets `req`'s settings with its own state, as the CLI's `batch`).
 pub fn batch_config(req: &PlanRequest) -> BatchConfig {
-    let mut c = BatchConfig::new(req.impact);
-    c.impact_time = req.impact_time;
-    c.target = req.target;
-    c.flight_time = req.flight_time;
-    c.spin_after_yz = req.spin_after_yz;
-    c.paddle = req.paddle;
-    c.contact = req.contact;
-    c.method = req.method;
-    c.params = req.params;
-    c.limits = req.limits;
-    c
+    BatchConfig::from_request(req)
 }
 
 /// The default batch target (the opponent's court centre at z = r) for ball radius `r`.

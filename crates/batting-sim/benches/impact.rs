@@ -58,7 +58,9 @@ fn serve_index() -> usize {
 
 fn request(sel: ImpactSelection) -> PlanRequest {
     let recs = serves();
-    BatchConfig::new(sel).request(&recs[serve_index()].state)
+    BatchConfig::new(sel)
+        .request(&recs[serve_index()].state)
+        .unwrap()
 }
 
 /// A short serve: the first record rejected in the plane mode for a second bounce on our
@@ -70,7 +72,7 @@ fn short_serve() -> PlanRequest {
         .iter()
         .find(|r| batch::run_ball(&cfg, r).reason_code == Some("second_bounce_on_our_half"))
         .unwrap();
-    cfg.request(&r.state)
+    cfg.request(&r.state).unwrap()
 }
 
 fn main() {

@@ -21,7 +21,7 @@ use batting_format::output::ImpactOut;
 use batting_planner::impact::{ImpactSelection, PaddleLimits};
 use batting_planner::params::PlannerParameters;
 use batting_planner::request::{
-    BackwardMethod, BallSource, ContactModel, PaddleStart, PlanRequest,
+    BackwardMethod, BallSource, ContactModel, PaddleStart, PlanRequest, PlanRequestParts, SpinAfter,
 };
 use batting_planner::{Error, plan};
 
@@ -180,7 +180,9 @@ pub fn default_target(r: f64) -> Vector3<f64> {
     )
 }
 
-/// What every ball of a batch is planned with.
+/// What every ball of a batch is planned with: the parts of a [`PlanRequest`] but the
+/// ball, unchecked until [`BatchConfig::request`] (or [`BatchConfig::check`]) builds one
+/// through the planner's one constructor ([`PlanRequest::new`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BatchConfig {
     /// The impact selection.
@@ -192,9 +194,9 @@ pub struct BatchConfig {
     /// Flight time after the impact, s.
     pub flight_time: f64,
     /// Wanted post-impact spin (y, z), rad/s.
-    pub spin_after_yz: (f64, f64),
-    /// The paddle at t = 0.
-    pub paddle: PaddleStart,
+    pub spin_after: SpinAfter,
+    /// The paddle at t = 0 (`None`: the paper's start, or the robot's start state's).
+    pub paddle: Option<PaddleStart>,
     /// Contact model.
     pub contact: ContactModel,
     /// Backward method.
@@ -203,7 +205,7 @@ pub struct BatchConfig {
     pub params: PlannerParameters,
     /// Paddle limits.
     pub limits: PaddleLimits,
-    /// The arm, if the paddle is mounted on one (`paddle` is then its start's).
+    /// The arm, if the paddle is mounted on one.
     pub robot: Option<batting_planner::arm::Arm>,
 }
 
@@ -219,13 +221,31 @@ impl BatchConfig {
             impact_time: 0.0,
             target: default_target(params.ball.r),
             flight_time: DEFAULT_FLIGHT_TIME,
-            spin_after_yz: (0.0, 0.0),
-            paddle: PaddleStart::paper(),
+            spin_after: SpinAfter::default(),
+            paddle: None,
             contact: ContactModel::RadiusAware,
             method: BackwardMethod::Full,
             params,
             limits: PaddleLimits::unlimited(),
             robot: None,
+        }
+    }
+
+    /// Everything of `req` but its ball.
+    pub fn from_request(req: &PlanRequest) -> Self {
+        let parts = req.clone().into_parts();
+        Self {
+            impact: parts.impact,
+            impact_time: parts.impact_time,
+            target: parts.target,
+            flight_time: parts.flight_time,
+            spin_after: parts.spin_after,
+            paddle: parts.paddle,
+            contact: parts.contact,
+            method: parts.method,
+            params: parts.params,
+            limits: parts.limits,
+            robot: parts.robot,
         }
     }
 
@@ -235,22 +255,30 @@ impl BatchConfig {
         self
     }
 
-    /// The plan request for one ball.
-    pub fn request(&self, ball: &BallState) -> PlanRequest {
-        PlanRequest {
+    /// The plan request for one ball, checked by [`PlanRequest::new`].
+    pub fn request(&self, ball: &BallState) -> Result<PlanRequest, Error> {
+        PlanRequest::new(PlanRequestParts {
             ball: BallSource::State(*ball),
+            impact: self.impact,
             impact_time: self.impact_time,
             target: self.target,
             flight_time: self.flight_time,
-            spin_after_yz: self.spin_after_yz,
+            spin_after: self.spin_after,
             paddle: self.paddle,
             contact: self.contact,
             method: self.method,
             params: self.params,
-            impact: self.impact,
             limits: self.limits,
             robot: self.robot.clone(),
-        }
+        })
+    }
+
+    /// Checks the settings before any ball is planned: [`BatchConfig::request`] for a ball
+    /// at rest at the origin, which is within every bound, so an error names a setting
+    /// (each record's ball is checked when it is planned).
+    pub fn check(&self) -> Result<(), Error> {
+        let at_rest = BallState::new(Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        self.request(&at_rest).map(|_| ())
     }
 }
 
@@ -312,10 +340,15 @@ fn failure_code(e: &Error) -> &'static str {
 
 /// Plans and simulates one ball.
 pub fn run_ball(config: &BatchConfig, record: &BallRecord) -> BallResult {
-    let req = config.request(&record.state);
-    let t0 = Instant::now();
-    let planned = plan(&req);
-    let plan_us = t0.elapsed().as_secs_f64() * 1e6;
+    // A record's ball out of its bounds fails that ball alone, as bad input.
+    let (planned, plan_us) = match config.request(&record.state) {
+        Ok(req) => {
+            let t0 = Instant::now();
+            let planned = plan(&req).map(|p| (req, p));
+            (planned, t0.elapsed().as_secs_f64() * 1e6)
+        }
+        Err(e) => (Err(e), 0.0),
+    };
     let result =
         |outcome, reason: Option<String>, code, impact, landing: Option<(f64, [f64; 3])>| {
             BallResult {
@@ -329,8 +362,8 @@ pub fn run_ball(config: &BatchConfig, record: &BallRecord) -> BallResult {
                 reason_code: code,
             }
         };
-    let p = match planned {
-        Ok(p) => p,
+    let (req, p) = match planned {
+        Ok(rp) => rp,
         Err(e) => {
             let (outcome, code, why) = match &e {
                 // The outcome already says "unreturnable": the reason alone.

@@ -49,6 +49,7 @@ use batting_format::scenario::{DEFAULT_POSITION_SIGMA, DEFAULT_VELOCITY_SIGMA};
 use batting_planner::limits::HORIZON;
 use batting_planner::plan::{ImpactPlan, Plan};
 use batting_planner::replan::{ReplanOptions, Replanner, WarmGuess};
+use batting_planner::request::TrackSigmas;
 use batting_planner::request::{BallSource, PaddleStart, PlanRequest};
 use batting_planner::stroke::PaddlePose;
 use batting_planner::{Error, layers};
@@ -281,14 +282,14 @@ pub struct TrialResult {
 
 /// The truth of a request: its state at t = 0, or a track's fit (at its last measurement).
 fn truth_of(req: &PlanRequest) -> Result<(f64, BallState), Error> {
-    match &req.ball {
+    match &req.ball() {
         BallSource::State(s) => Ok((0.0, *s)),
         BallSource::Track {
             points,
             spin,
             sigmas,
             ..
-        } => layers::fit_track(&req.params.ball, points, *spin, *sigmas),
+        } => layers::fit_track(&req.params().ball, points, *spin, *sigmas),
     }
 }
 
@@ -315,17 +316,17 @@ pub fn run_trial_with_motion(
     seed: u64,
 ) -> Result<(TrialResult, ComposedMotion), Error> {
     cfg.validate()?;
-    if req.impact != batting_planner::impact::ImpactSelection::Time {
+    if req.impact() != batting_planner::impact::ImpactSelection::Time {
         return Err(Error::InvalidField {
             field: "impact",
             reason: "the closed-loop trial strikes at a fixed impact time (impact.time)".into(),
         });
     }
-    let p = &req.params;
+    let p = &req.params();
     let opts = FlightOptions::planning();
     let (t_truth, truth) = truth_of(req)?;
     let spin = truth.spin;
-    let t_i = req.impact_time;
+    let t_i = req.impact_time();
     let t_end = t_i + p.delta + CONTACT_HORIZON;
     let truth_path = Box::new(HybridPath::new(&p.ball, t_truth, &truth, t_end, &opts)?);
 
@@ -351,14 +352,14 @@ pub fn run_trial_with_motion(
     // The estimator: the fit over the sliding window ending at the newest measurement at or
     // before t. The noise level only weights the residuals (all alike here), so exact
     // measurements are fitted with the default weights.
-    let fit_sigmas = (
-        if cfg.position_sigma > 0.0 {
+    let fit_sigmas = TrackSigmas {
+        position: if cfg.position_sigma > 0.0 {
             cfg.position_sigma
         } else {
             DEFAULT_POSITION_SIGMA
         },
-        DEFAULT_VELOCITY_SIGMA,
-    );
+        velocity: DEFAULT_VELOCITY_SIGMA,
+    };
     let mut estimation_us = 0.0;
     // Each fit starts from the previous one flown to the newest measurement (a warm start:
     // one measurement more, one older dropped, moves the optimum by a fraction of σ).
@@ -383,7 +384,7 @@ pub fn run_trial_with_motion(
                 &p.ball,
                 window,
                 batting_planner::estimate::SpinPrior::default(),
-                fit_sigmas.0,
+                fit_sigmas.position,
             )
             .map(|(start, _)| start)
         } else {
@@ -401,14 +402,14 @@ pub fn run_trial_with_motion(
     let (mut used, first_estimate) = estimate(t_start)?;
     let first = replanner.plan_from(
         t_start,
-        &req.paddle,
+        &req.paddle(),
         req,
         Some(&first_estimate),
         &WarmGuess::default(),
     )?;
     let mut planning_us = first.plan.timing.total;
     let first_impact = first.plan.impact;
-    let mut motion = ComposedMotion::new(req.paddle);
+    let mut motion = ComposedMotion::new(req.paddle());
     motion.push(first.plan)?;
 
     // The replans.

@@ -237,24 +237,25 @@ impl Belief {
     /// The request the planner is given: `truth` with this ball and these parameters. The
     /// restitutions are clamped to their physical range [0, 1] (parameters.md; a belief
     /// beyond it is not a belief the planner can hold: `validate` would reject it).
-    pub fn request(&self, truth: &PlanRequest) -> PlanRequest {
-        let mut req = truth.clone();
-        req.ball = BallSource::State(self.ball);
-        let b = &mut req.params.ball;
+    pub fn request(&self, truth: &PlanRequest) -> Result<PlanRequest, Error> {
+        let mut params = *truth.params();
+        let b = &mut params.ball;
         b.a_d *= self.drag_factor;
         b.b_d *= self.drag_factor;
         b.a_l *= self.lift_factor;
         b.b_l *= self.lift_factor;
         b.table_restitution = (b.table_restitution * self.table_restitution_factor).clamp(0.0, 1.0);
-        let e_r = &mut req.params.paddle.e_r;
+        let e_r = &mut params.paddle.e_r;
         *e_r = (*e_r * self.paddle_restitution_factor).clamp(0.0, 1.0);
-        req
+        truth
+            .with_ball(BallSource::State(self.ball))?
+            .with_params(params)
     }
 }
 
 /// The truth's ball state at t = 0; errors for a track (the study perturbs a state).
 pub fn truth_state(truth: &PlanRequest) -> Result<BallState, Error> {
-    match &truth.ball {
+    match &truth.ball() {
         BallSource::State(s) => Ok(*s),
         BallSource::Track { .. } => Err(Error::InvalidField {
             field: "ball",
@@ -327,7 +328,7 @@ impl TrialOutcome {
             (Outcome::Returned, Some(c), Some((_, landing))) => Self::Returned {
                 contact: c.ball_position,
                 landing,
-                landing_error: (landing - req.target).norm(),
+                landing_error: (landing - req.target()).norm(),
                 cleared_net: r.cleared_net,
                 on_opponent_court: r.landed_on_opponent_court,
             },
@@ -351,8 +352,7 @@ impl TrialOutcome {
 /// Plans from `belief` and simulates the truth (`truth`, whose method and contact model are
 /// the planner's choices and are taken for the belief too).
 pub fn run_trial(truth: &PlanRequest, belief: &Belief) -> TrialOutcome {
-    let req = belief.request(truth);
-    let p = match plan(&req) {
+    let p = match belief.request(truth).and_then(|req| plan(&req)) {
         Ok(p) => p,
         Err(error) => {
             return TrialOutcome::Failed(TrialFailure {
@@ -575,10 +575,7 @@ pub fn variant_request(
     method: BackwardMethod,
     contact: ContactModel,
 ) -> PlanRequest {
-    let mut req = truth.clone();
-    req.method = method;
-    req.contact = contact;
-    req
+    truth.with_method(method).with_contact(contact)
 }
 
 /// Runs the study: `cfg.trials` trials of each of the four [`VARIANTS`] on `truth` (a

@@ -76,10 +76,10 @@ const MAX_SIM_ARCS: usize = MAX_BOUNCES + 1;
 /// meets the ball. A ball that does not bounce is one arc, as before.
 pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Error> {
     let (t0, s0) = plan.ball_start;
-    let t_end = plan.impact.time + req.params.delta + CONTACT_HORIZON;
+    let t_end = plan.impact.time + req.params().delta + CONTACT_HORIZON;
     let path = if t_end > t0 {
         Some(HybridPath::new(
-            &req.params.ball,
+            &req.params().ball,
             t0,
             &s0,
             t_end,
@@ -110,7 +110,7 @@ pub fn simulate_motion(
     planned: &ImpactPlan,
     motion: impl Fn(f64) -> Result<PaddlePose, Error>,
 ) -> Result<SimulationReport, Error> {
-    let p = &req.params;
+    let p = &req.params();
     let (t0, s0) = truth;
     let r = p.ball.r;
     // The first failure to evaluate the paddle's motion, reported after the flight (the
@@ -207,7 +207,7 @@ pub fn simulate_motion(
     // The reset map with the velocity of the paddle's material point at the contact.
     let contact_point = before.position - n * r;
     let after = reset_map::forward(
-        &p.paddle,
+        &p.reset_parameters(),
         &reset_map::BallTwist {
             velocity: before.velocity,
             spin: before.spin,
@@ -226,7 +226,7 @@ pub fn simulate_motion(
         &p.ball,
         &after,
         hit.t,
-        req.target.z,
+        req.target().z,
         &FlightOptions::planning(),
     )?;
     Ok(SimulationReport {
@@ -239,8 +239,8 @@ pub fn simulate_motion(
         landing: Some((t_land, p_land)),
         impact_time_error: Some(planned.time - hit.t),
         impact_position_error: Some((planned.ball_position - before.position).norm()),
-        landing_time_error: Some(planned.time + req.flight_time - t_land),
-        landing_position_error: Some((p_land - req.target).norm()),
+        landing_time_error: Some(planned.time + req.flight_time() - t_land),
+        landing_position_error: Some((p_land - req.target()).norm()),
         cleared_net: net.is_some_and(|c| c > 0.0),
         landed_on_opponent_court: table::over_opponent_court(&p_land),
     })

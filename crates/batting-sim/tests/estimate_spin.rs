@@ -70,9 +70,9 @@ fn landing(
     plan: &batting_planner::Plan,
     start: (f64, BallState),
 ) -> Vector2<f64> {
-    let t_end = plan.impact.time + req.params.delta + 0.3;
+    let t_end = plan.impact.time + req.params().delta + 0.3;
     let path = HybridPath::new(
-        &req.params.ball,
+        &req.params().ball,
         start.0,
         &start.1,
         t_end,

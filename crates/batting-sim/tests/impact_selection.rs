@@ -29,7 +29,14 @@ fn plane(x: f64, z_min: f64) -> ImpactSelection {
 }
 
 fn request(sel: ImpactSelection, b: &BallState) -> PlanRequest {
-    BatchConfig::new(sel).request(b)
+    BatchConfig::new(sel).request(b).unwrap()
+}
+
+/// The request to strike `b` at `t_i` (s).
+fn request_at(b: &BallState, t_i: f64) -> PlanRequest {
+    let mut c = BatchConfig::new(ImpactSelection::Time);
+    c.impact_time = t_i;
+    c.request(b).unwrap()
 }
 
 /// A serve-like ball over the opponent's half: it bounces there, then once on ours, and
@@ -225,8 +232,7 @@ fn fixed_time_through_a_bounce_flies_the_bounce() {
         .find(|b| b.half == Half::Ours)
         .unwrap();
     let t_i = ours.t + 0.1;
-    let mut req = request(ImpactSelection::Time, &b);
-    req.impact_time = t_i;
+    let req = request_at(&b, t_i);
     let p = plan(&req).unwrap();
     let at = path.eval(t_i).unwrap();
     // The path to t_i and the 3 s path share every step but the last: equal to the
@@ -257,8 +263,7 @@ fn box_over_our_end(objective: Objective) -> Workspace {
 
 /// The objective at a fixed impact time `t` (a time-mode plan; `None` where no plan exists).
 fn objective_at(b: &BallState, t: f64, objective: Objective) -> Option<f64> {
-    let mut req = request(ImpactSelection::Time, b);
-    req.impact_time = t;
+    let req = request_at(b, t);
     let p = plan(&req).ok()?;
     Some(match objective {
         Objective::Cost => p.motion.trajectory.weighted_cost(),
@@ -404,11 +409,7 @@ fn paddle_limits_make_an_infeasible_plan_with_the_numbers() {
     // The objective's quadratic-velocity shortcut agrees with the sampled peak.
     let fast = batting_planner::impact::peak_speed(&p.motion).unwrap();
     assert!((fast.value - peaks.speed.value).abs() <= 1e-9 * peaks.speed.value);
-    let limited = |l: PaddleLimits| {
-        let mut r = req.clone();
-        r.limits = l;
-        plan(&r)
-    };
+    let limited = |l: PaddleLimits| plan(&req.with_limits(l).unwrap());
     // Just above every peak: feasible.
     let ok = PaddleLimits {
         max_speed: peaks.speed.value * 1.001,
@@ -482,12 +483,12 @@ fn scenario_impact_needs_exactly_one_selection() {
         assert!(e.contains(needle), "{impact}: {e}");
     }
     let r = parse(r#"{"plane_x": -0.2}"#).to_request().unwrap();
-    assert_eq!(r.impact, plane(-0.2, 0.0));
+    assert_eq!(r.impact(), plane(-0.2, 0.0));
     let r = parse(r#"{"workspace": {"min": [-0.4, -0.2, 0.1], "max": [0.4, 1.725, 0.8], "objective": "peak_speed"}}"#)
         .to_request()
         .unwrap();
     assert_eq!(
-        r.impact,
+        r.impact(),
         ImpactSelection::Workspace(box_over_our_end(Objective::PeakSpeed))
     );
     // `time` serialises as before the other selections existed.

@@ -59,7 +59,7 @@ fn printed_intermediate_values_are_reproduced() {
 #[test]
 fn radius_aware_contact_closes_the_loop_exactly() {
     let req = scenario("paper-6-1.json").to_request().unwrap();
-    assert_eq!(req.contact, ContactModel::RadiusAware);
+    assert_eq!(req.contact(), ContactModel::RadiusAware);
     let plan = plan(&req).unwrap();
     let sim = simulate(&req, &plan).unwrap();
     eprintln!("{sim:#?}");

@@ -242,13 +242,15 @@ fn bad_settings_are_typed_errors() {
         }
     }
     // The trial strikes at a fixed time.
-    let plane = PlanRequest {
-        impact: batting_planner::impact::ImpactSelection::Plane {
-            x: -0.2,
-            z_min: 0.0,
-        },
-        ..req
-    };
+    let plane = req
+        .with_impact(
+            batting_planner::impact::ImpactSelection::Plane {
+                x: -0.2,
+                z_min: 0.0,
+            },
+            0.0,
+        )
+        .unwrap();
     match run_trial(&plane, &ReplanConfig::default(), 0) {
         Err(Error::InvalidField { field, .. }) => assert_eq!(field, "impact"),
         other => panic!("{other:?}"),

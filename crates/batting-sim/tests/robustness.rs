@@ -191,8 +191,8 @@ fn the_belief_request_scales_the_coefficients_and_clamps_restitutions() {
         paddle_restitution_factor: 1.1,
         table_restitution_factor: 1.5, // 0.93 × 1.5 > 1: clamped
     };
-    let r = b.request(&truth);
-    let (t, p) = (&truth.params, &r.params);
+    let r = b.request(&truth).unwrap();
+    let (t, p) = (&truth.params(), &r.params());
     assert_eq!(p.ball.a_d, t.ball.a_d * 1.2);
     assert_eq!(p.ball.b_d, t.ball.b_d * 1.2);
     assert_eq!(p.ball.a_l, t.ball.a_l * 0.5);
@@ -203,8 +203,8 @@ fn the_belief_request_scales_the_coefficients_and_clamps_restitutions() {
     // Everything else is the truth's.
     assert_eq!(p.ball.rho, t.ball.rho);
     assert_eq!(p.paddle.e_v, t.paddle.e_v);
-    assert_eq!(r.target, truth.target);
-    assert_eq!(r.impact_time, truth.impact_time);
+    assert_eq!(r.target(), truth.target());
+    assert_eq!(r.impact_time(), truth.impact_time());
 }
 
 #[test]
@@ -245,15 +245,15 @@ fn the_truth_simulation_flies_the_true_ball_under_the_true_parameters() {
         s.spin,
     ));
     b.paddle_restitution_factor = 1.1;
-    let belief = b.request(&truth);
+    let belief = b.request(&truth).unwrap();
     let p = plan(&belief).unwrap();
     let r = robustness::simulate_truth(&truth, &p).unwrap();
     assert_eq!(r.outcome, Outcome::Returned);
     let c = r.contact.unwrap();
     let opts = FlightOptions::planning();
-    let (true_at, _) = ball_dynamics::propagate(&truth.params.ball, &s, c.time, &opts).unwrap();
+    let (true_at, _) = ball_dynamics::propagate(&truth.params().ball, &s, c.time, &opts).unwrap();
     let (believed_at, _) =
-        ball_dynamics::propagate(&belief.params.ball, &b.ball, c.time, &opts).unwrap();
+        ball_dynamics::propagate(&belief.params().ball, &b.ball, c.time, &opts).unwrap();
     let on_truth = (c.ball_position - true_at.position).norm();
     assert!(
         on_truth <= 1e-7,
@@ -277,13 +277,13 @@ fn the_truth_simulation_flies_the_true_ball_under_the_true_parameters() {
             },
             &reset_map::PaddleState {
                 orientation: pose.orientation,
-                velocity: pose.point_velocity(&(c.ball_position - n * truth.params.ball.r)),
+                velocity: pose.point_velocity(&(c.ball_position - n * truth.params().ball.r)),
             },
         )
         .unwrap()
     };
-    let with_truth = rebound(&truth.params.paddle);
-    let with_belief = rebound(&belief.params.paddle);
+    let with_truth = rebound(&truth.params().reset_parameters());
+    let with_belief = rebound(&belief.params().reset_parameters());
     let dv = (c.after.velocity - with_truth.velocity).norm();
     assert!(dv <= 1e-7, "rebound off the true paddle's by {dv:e} m/s");
     let gap = (with_truth.velocity - with_belief.velocity).norm();
