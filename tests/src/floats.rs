@@ -44,9 +44,9 @@ pub fn plan_non_finite(plan: &Plan, samples: usize) -> Vec<String> {
         ("checks.landing_position", plan.checks.landing_position),
         ("motion.impact_position", plan.motion.impact_position),
         ("motion.impact_velocity", plan.motion.impact_velocity),
-        ("ball_start.position", plan.ball_start.1.position),
-        ("ball_start.velocity", plan.ball_start.1.velocity),
-        ("ball_start.spin", plan.ball_start.1.spin),
+        ("ball_start.position", plan.ball_start.state.position),
+        ("ball_start.velocity", plan.ball_start.state.velocity),
+        ("ball_start.spin", plan.ball_start.state.spin),
     ] {
         vector(b, name, &v);
     }
@@ -75,7 +75,7 @@ pub fn plan_non_finite(plan: &Plan, samples: usize) -> Vec<String> {
         ("timing.reset_inverse", t.reset_inverse),
         ("timing.trajectory", t.trajectory),
         ("timing.total", t.total),
-        ("ball_start.time", plan.ball_start.0),
+        ("ball_start.time", plan.ball_start.time),
         ("motion.impact_time", plan.motion.impact_time),
         ("motion.delta", plan.motion.delta),
         ("motion.decay_rate", plan.motion.decay_rate),
@@ -127,9 +127,9 @@ pub fn report_non_finite(r: &SimulationReport) -> Vec<String> {
         vector(b, "contact.after.velocity", &c.after.velocity);
         vector(b, "contact.after.spin", &c.after.spin);
     }
-    if let Some((t, p)) = &r.landing {
-        scalar(b, "landing.time", *t);
-        vector(b, "landing.position", p);
+    if let Some(l) = &r.landing {
+        scalar(b, "landing.time", l.time);
+        vector(b, "landing.position", &l.position);
     }
     for (name, x) in [
         ("impact_time_error", r.impact_time_error),

@@ -362,6 +362,6 @@ fn a_track_starting_just_before_zero_plans() {
     for first in [-1e-6, -3.839662889362247e-10] {
         s.ball.track.as_mut().unwrap()[0].t = first;
         let p = plan(&s.to_request().unwrap()).unwrap();
-        assert_eq!(p.ball_start.0, 0.1);
+        assert_eq!(p.ball_start.time, 0.1);
     }
 }

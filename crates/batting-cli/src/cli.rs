@@ -11,7 +11,9 @@ pub const EXIT_HELP: &str = "\
 EXIT STATUS:
   0  success (for `simulate`, also when the simulated ball misses the paddle: see \"outcome\")
   1  the scenario is valid but no plan exists or a solver failed (unreachable spin, early
-     contact of the paddle with the ball, no convergence), or the output could not be written
+     contact of the paddle with the ball, a return that cannot arrive descending, no
+     convergence), or the output could not be written; also an internal error, whose
+     message ends with (this is a bug, please report it)
   2  usage error, unreadable file, malformed scenario, or a field out of range
 On failure nothing is written to stdout and one line `batting: error: <message>` to stderr.";
 

@@ -32,7 +32,7 @@ impl Failure {
 impl From<Error> for Failure {
     fn from(e: Error) -> Self {
         match e {
-            Error::Parse(_) | Error::InvalidField { .. } => Self::usage(e.to_string()),
+            e if e.is_bad_input() => Self::usage(e.to_string()),
             _ => Self::failed(e.to_string()),
         }
     }

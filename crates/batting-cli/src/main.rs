@@ -7,8 +7,8 @@
 //! balls), `robustness` (Monte Carlo under noise); each prints a readable summary, or
 //! one JSON object with `--json`. On any failure stdout stays empty, stderr gets one line
 //! `batting: error: <message>` naming the field or the physical reason, and the exit status
-//! is 2 (usage, file, parse or field error) or 1 (no plan exists, a solver failed, or the
-//! output could not be written).
+//! is 2 (usage, file, parse or field error) or 1 (no plan exists, a solver failed, the
+//! output could not be written, or an internal error: a bug, which the message says).
 
 // The flags' doc comments are clap's help text, where `[m]`, `[m/s]`, `[Hz]` give a value's
 // unit; rustdoc would read them as links.

@@ -153,10 +153,11 @@ impl StrokeRun {
     pub fn ball_samples(&self) -> Result<BallTrace, FigureError> {
         let p = &self.request.params().ball;
         let opts = FlightOptions::planning();
-        let (t0, s0) = self.plan.ball_start;
+        let (t0, s0) = (self.plan.ball_start.time, self.plan.ball_start.state);
         let mut out = Vec::new();
         match (self.report.contact, self.report.landing) {
-            (Some(c), Some((t_land, _))) => {
+            (Some(c), Some(landing)) => {
+                let t_land = landing.time;
                 let incoming = BallPath::new(p, t0, &s0, c.time, &opts)?;
                 for t in times(t0, c.time, &[])? {
                     out.push((t, incoming.eval(t).position));

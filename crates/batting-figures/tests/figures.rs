@@ -208,7 +208,8 @@ fn plotted_ball_meets_the_simulated_contact_and_landing() {
     let ball = &trace.samples;
     let k = trace.contact.expect("the Sec. 6.1 stroke is returned");
     let c = run.report.contact.unwrap();
-    let (t_land, p_land) = run.report.landing.unwrap();
+    let landing = run.report.landing.unwrap();
+    let (t_land, p_land) = (landing.time, landing.position);
     // The plotted path is a second integration of the same flights (BallPath, rtol 1e-10,
     // atol 1e-12 over under a second: sub-micrometre, see FlightOptions::planning); the
     // contact sample is the simulated state itself.
@@ -216,7 +217,7 @@ fn plotted_ball_meets_the_simulated_contact_and_landing() {
     let (t_end, p_end) = *ball.last().unwrap();
     assert_eq!(t_end, t_land);
     assert!((p_end - p_land).norm() < 1e-6, "{p_end:?} vs {p_land:?}");
-    let (t0, s0) = run.plan.ball_start;
+    let (t0, s0) = (run.plan.ball_start.time, run.plan.ball_start.state);
     assert_eq!(ball[0], (t0, s0.position));
     // Times increase, spaced by at most the sample step.
     for w in ball.windows(2) {

@@ -18,6 +18,7 @@ use std::hint::black_box;
 
 use ball_dynamics::{BallState, FlightOptions};
 use batting_format::Scenario;
+use batting_planner::plan::TimedBallState;
 use batting_planner::replan::{ReplanOptions, Replanned, Replanner, WarmGuess};
 use batting_planner::request::{BallSource, PaddleStart};
 use batting_planner::{Plan, PlanRequest, plan};
@@ -137,9 +138,20 @@ impl Case {
 
     fn warm(&mut self, estimate: &(f64, BallState), warm: &WarmGuess) -> Replanned {
         self.replanner
-            .plan_from(self.t_now, &self.paddle, &self.req, Some(estimate), warm)
+            .plan_from(
+                self.t_now,
+                &self.paddle,
+                &self.req,
+                Some(&timed(estimate)),
+                warm,
+            )
             .unwrap()
     }
+}
+
+/// The replanner's form of an estimate `(t, state)`.
+fn timed(&(time, state): &(f64, BallState)) -> TimedBallState {
+    TimedBallState { time, state }
 }
 
 fn main() {
@@ -164,7 +176,7 @@ fn main() {
             &first,
             0.25,
             &case.req,
-            Some(&refined),
+            Some(&timed(&refined)),
             &ReplanOptions::default(),
         )
         .unwrap();
@@ -262,7 +274,7 @@ fn replan_warm_without_sensitivity(bencher: Bencher) {
 #[divan::bench(args = [0.05, 0.25, 0.45])]
 fn replan_cold(bencher: Bencher, t_now: f64) {
     let mut case = Case::new(t_now);
-    let refined = case.refined;
+    let refined = timed(&case.refined);
     let cold = ReplanOptions { warm_start: false };
     bencher.bench_local(|| {
         case.replanner

@@ -67,6 +67,15 @@ pub struct StageTimes {
     pub total: f64,
 }
 
+/// A ball's state and the time at which it holds (on the request's clock).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedBallState {
+    /// The time, s.
+    pub time: f64,
+    /// The ball's state then.
+    pub state: BallState,
+}
+
 /// A plan: the impact, the paddle's state there, and its commanded motion.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -82,7 +91,7 @@ pub struct Plan {
     pub timing: StageTimes,
     /// The incoming ball's state at the start of its known flight (t = 0 for a state,
     /// the last measurement's time for a track).
-    pub ball_start: (f64, BallState),
+    pub ball_start: TimedBallState,
     /// With an arm ([`crate::PlanRequest::robot`]): the joint-space plan, which is what the
     /// arm executes; `paddle` is then its forward kinematics at the impact and `motion` the
     /// SE(3) paddle plan it replaces (kept for comparison and for the early-contact check).

@@ -10,7 +10,7 @@ use rk45::Direction;
 
 use crate::impact::{ImpactSelection, UnreturnableReason};
 use crate::limits::HORIZON;
-use crate::plan::{ImpactPlan, PaddleAtImpact, Plan, StageTimes};
+use crate::plan::{ImpactPlan, PaddleAtImpact, Plan, StageTimes, TimedBallState};
 use crate::request::PlanRequest;
 use crate::stages::{
     SEARCH_LANDING_TOLERANCE, Stroke, check_above_floor, check_plan, full_landing_tolerance,
@@ -221,7 +221,10 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         motion,
         checks,
         timing,
-        ball_start,
+        ball_start: TimedBallState {
+            time: ball_start.0,
+            state: ball_start.1,
+        },
         joints,
         ball_estimate,
     })

@@ -59,7 +59,7 @@ use crate::contact::{self, Clearance};
 use crate::impact::{self, ImpactSelection};
 use crate::limits::HORIZON;
 use crate::params::PlannerParameters;
-use crate::plan::{ImpactPlan, PaddleAtImpact, Plan, StageTimes};
+use crate::plan::{ImpactPlan, PaddleAtImpact, Plan, StageTimes, TimedBallState};
 use crate::request::{PaddleStart, PlanRequest};
 pub use crate::stages::{CONTINUITY_TOLERANCE, LandingSensitivity, WarmGuess};
 use crate::stages::{
@@ -137,7 +137,7 @@ impl Replanner {
 
     /// Replans at `t_now` (s, on the first plan's clock) from `previous`: the trajectory
     /// starts from the state `previous` commands at `t_now`, the impact is the one the
-    /// ball `estimate` implies — `(t, state)`, the ball's state at `t` (s), as a control
+    /// ball `estimate` implies — the ball's state at a time (s), as a control
     /// loop's estimator hands it over — or, if `None`, `req.ball` (a state at t = 0, or a
     /// track on the same clock). The rest of `req` as for the previous plan (the target
     /// may change). Warm-started unless `opts` says otherwise. See the module docs.
@@ -153,7 +153,7 @@ impl Replanner {
         previous: &Plan,
         t_now: f64,
         req: &PlanRequest,
-        estimate: Option<&(f64, BallState)>,
+        estimate: Option<&TimedBallState>,
         opts: &ReplanOptions,
     ) -> Result<Replanned, Error> {
         let motion = &previous.motion;
@@ -201,7 +201,7 @@ impl Replanner {
         t_now: f64,
         paddle: &PaddleStart,
         req: &PlanRequest,
-        estimate: Option<&(f64, BallState)>,
+        estimate: Option<&TimedBallState>,
         warm: &WarmGuess,
     ) -> Result<Replanned, Error> {
         if !t_now.is_finite() {
@@ -255,10 +255,10 @@ fn start_of(pose: &PaddlePose) -> BoundaryState {
 /// t_i directly (as `planner::plan` does); an estimate, if given, instead.
 fn forward(
     req: &PlanRequest,
-    estimate: Option<&(f64, BallState)>,
+    estimate: Option<&TimedBallState>,
 ) -> Result<((f64, BallState), Option<BallState>), Error> {
     match estimate {
-        Some(&(t, s)) => Ok(((t, s), None)),
+        Some(e) => Ok(((e.time, e.state), None)),
         None => known_ball(req),
     }
 }
@@ -270,7 +270,7 @@ impl Replanner {
         t_now: f64,
         start: &BoundaryState,
         req: &PlanRequest,
-        estimate: Option<&(f64, BallState)>,
+        estimate: Option<&TimedBallState>,
         warm: &WarmGuess,
         previous_impact_time: Option<f64>,
     ) -> Result<Replanned, Error> {
@@ -428,7 +428,10 @@ impl Replanner {
                 trajectory: trajectory_us,
                 total: micros(t_start),
             },
-            ball_start,
+            ball_start: TimedBallState {
+                time: ball_start.0,
+                state: ball_start.1,
+            },
             // A replan reports no spin estimate (its ball is the caller's).
             ball_estimate: None,
         };

@@ -5,6 +5,7 @@ mod common;
 use std::cell::Cell;
 
 use ball_dynamics::{BallState, FlightOptions};
+use batting_planner::plan::TimedBallState;
 use batting_planner::replan::{
     CONTINUITY_TOLERANCE, ReplanOptions, Replanner, WarmGuess, plan_from, replan, replan_with,
 };
@@ -122,7 +123,10 @@ fn warm_and_cold_replans_agree_and_the_warm_one_iterates_less() {
     let mut est = truth_at(&req, t_now);
     est.position += Vector3::new(3e-5, -2e-5, 1e-5);
     est.velocity += Vector3::new(3e-4, 2e-4, -3e-4);
-    let est = (t_now, est);
+    let est = TimedBallState {
+        time: t_now,
+        state: est,
+    };
     let mut replanner = Replanner::new();
     let hot = replanner
         .replan(
@@ -183,7 +187,10 @@ fn the_landing_sensitivity_saves_the_backward_iterations() {
     let mut est = truth_at(&req, t_now);
     est.position += Vector3::new(4e-4, -3e-4, 2e-4);
     est.velocity += Vector3::new(3e-3, -2e-3, 2e-3);
-    let est = (t_now, est);
+    let est = TimedBallState {
+        time: t_now,
+        state: est,
+    };
     let opts = ReplanOptions::default();
     let hot = replanner
         .replan(&first, t_now, &req, Some(&est), &opts)

@@ -18,6 +18,7 @@ pub use batting_sim::robustness::{Sigmas, StudyReport, TrialOutcome};
 
 use batting_format::output::{OutputOptions, PlanOutput};
 use batting_format::overrides::ParameterOverrides;
+use batting_planner::plan::TimedBallState;
 use batting_planner::request::{BackwardMethod as Method, ContactModel};
 use batting_sim::output::SimulationOutput;
 use batting_sim::robustness::{self, StudyConfig};
@@ -341,7 +342,7 @@ fn plan_state_free(p: &Plan) -> PlanState {
     let s = summary(p);
     let m = &p.motion;
     let c = &p.checks;
-    let (t0, b) = &p.ball_start;
+    let (t0, b) = (&p.ball_start.time, &p.ball_start.state);
     PlanState {
         impact_time: s.impact_time,
         ball: s.ball,
@@ -412,14 +413,14 @@ pub fn plan_from_state(s: &PlanState) -> Plan {
         },
         joints: None,
         ball_estimate: None,
-        ball_start: (
-            s.ball_start_time,
-            BallState::new(
+        ball_start: TimedBallState {
+            time: s.ball_start_time,
+            state: BallState::new(
                 vec3(&s.ball_start[0]),
                 vec3(&s.ball_start[1]),
                 vec3(&s.ball_start[2]),
             ),
-        ),
+        },
     }
 }
 
@@ -443,7 +444,10 @@ pub fn replan(
     req: &PlanRequest,
     estimate: Option<Estimate>,
 ) -> Result<Plan, Error> {
-    let est = estimate.map(|(t, p, v, w)| (t, BallState::new(vec3(&p), vec3(&v), vec3(&w))));
+    let est = estimate.map(|(time, p, v, w)| TimedBallState {
+        time,
+        state: BallState::new(vec3(&p), vec3(&v), vec3(&w)),
+    });
     Ok(r.replan(
         previous,
         t_now,
@@ -935,18 +939,21 @@ pub enum ErrorClass {
     BadInput,
     /// A valid request without a plan: the reason code and the quantities.
     NoPlan {
-        /// `unreturnable`, `infeasible`, `spin_not_reachable`, `early_contact`,
-        /// `not_converged`, `capacity` or `failed`.
+        /// `unreturnable`, `infeasible`, `no_descent` (a physical outcome: the return
+        /// cannot arrive as asked, or the ball is below the floor), `spin_not_reachable`,
+        /// `early_contact`, `not_converged`, `capacity` or `failed`.
         reason: &'static str,
         /// The error's variant path, e.g. `Aero::NotConverged`.
         kind: String,
         /// Named quantities (SI) of the failure.
         quantities: Vec<(&'static str, f64)>,
     },
+    /// A broken invariant of the planner (a bug): `InternalError`.
+    Internal,
 }
 
 /// The class of a planner error: the CLI's exit-status rule (parse and field errors are
-/// bad input, everything else has no plan).
+/// bad input, a broken invariant is internal, everything else has no plan).
 pub fn classify(e: &Error) -> ErrorClass {
     let kind = robustness::error_kind(e);
     let no_plan = |reason, quantities| ErrorClass::NoPlan {
@@ -955,7 +962,16 @@ pub fn classify(e: &Error) -> ErrorClass {
         quantities,
     };
     match e {
-        Error::Parse(_) | Error::InvalidField { .. } => ErrorClass::BadInput,
+        e if e.is_bad_input() => ErrorClass::BadInput,
+        Error::Internal { .. } => ErrorClass::Internal,
+        Error::NoPlan { .. } => no_plan("no_descent", vec![]),
+        Error::Discontinuous {
+            mismatch,
+            tolerance,
+        } => no_plan(
+            "not_converged",
+            vec![("mismatch", *mismatch), ("tolerance", *tolerance)],
+        ),
         Error::Unreturnable { .. } => no_plan("unreturnable", vec![]),
         Error::Infeasible {
             peak, limit, time, ..

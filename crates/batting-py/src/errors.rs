@@ -32,11 +32,13 @@ pub fn from_bad(py: Python<'_>, b: &Bad) -> PyErr {
     bad_input(py, b.message())
 }
 
-/// A planner error as `BadInput` (parse and field errors: the CLI's exit 2) or `NoPlan`
-/// (everything else: exit 1), with the reason, the error's kind and its quantities.
+/// A planner error as `BadInput` (parse and field errors: the CLI's exit 2),
+/// `InternalError` (a broken invariant: a bug) or `NoPlan` (everything else: exit 1), with
+/// the reason, the error's kind and its quantities.
 pub fn from_error(py: Python<'_>, e: &api::Error) -> PyErr {
     match api::classify(e) {
         ErrorClass::BadInput => bad_input(py, e.to_string()),
+        ErrorClass::Internal => internal(py, e.to_string()),
         ErrorClass::NoPlan {
             reason,
             kind,

@@ -395,8 +395,10 @@ pub fn run_ball(config: &BatchConfig, record: &BallRecord) -> BallResult {
             None,
             None,
             impact,
-            sim.landing_position_error
-                .zip(sim.landing.map(|(_, p)| [p.x, p.y, p.z])),
+            sim.landing_position_error.zip(
+                sim.landing
+                    .map(|l| [l.position.x, l.position.y, l.position.z]),
+            ),
         ),
         Ok(_) => result(
             BallOutcome::Failed,

@@ -50,8 +50,8 @@ impl SimulationOutput {
             cleared_net: r.cleared_net,
             landed_on_opponent_court: r.landed_on_opponent_court,
             contact_time: r.contact.map(|c| c.time),
-            landing_time: r.landing.map(|l| l.0),
-            landing_position: r.landing.map(|l| v3(&l.1)),
+            landing_time: r.landing.map(|l| l.time),
+            landing_position: r.landing.map(|l| v3(&l.position)),
         }
     }
 }

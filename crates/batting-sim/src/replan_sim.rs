@@ -47,7 +47,7 @@ use serde::{Deserialize, Serialize};
 
 use batting_format::scenario::{DEFAULT_POSITION_SIGMA, DEFAULT_VELOCITY_SIGMA};
 use batting_planner::limits::HORIZON;
-use batting_planner::plan::{ImpactPlan, Plan};
+use batting_planner::plan::{ImpactPlan, Plan, TimedBallState};
 use batting_planner::replan::{ReplanOptions, Replanner, WarmGuess};
 use batting_planner::request::TrackSigmas;
 use batting_planner::request::{BallSource, PaddleStart, PlanRequest};
@@ -364,7 +364,7 @@ pub fn run_trial_with_motion(
     // Each fit starts from the previous one flown to the newest measurement (a warm start:
     // one measurement more, one older dropped, moves the optimum by a fraction of σ).
     let mut previous: Option<(f64, BallState)> = None;
-    let mut estimate = |t: f64| -> Result<(usize, (f64, BallState)), Error> {
+    let mut estimate = |t: f64| -> Result<(usize, TimedBallState), Error> {
         let hi = track.partition_point(|m| m.time <= t + CLOCK_SLACK);
         let lo = track[..hi]
             .partition_point(|m| m.time < t - cfg.window)
@@ -393,7 +393,13 @@ pub fn run_trial_with_motion(
         estimation_us += t0.elapsed().as_secs_f64() * 1e6;
         let fit = fit?;
         previous = Some(fit);
-        Ok((hi, fit))
+        Ok((
+            hi,
+            TimedBallState {
+                time: fit.0,
+                state: fit.1,
+            },
+        ))
     };
 
     // The first plan, from the paddle's start state at t = startup.
@@ -454,7 +460,11 @@ pub fn run_trial_with_motion(
     }
 
     let final_impact = motion.plans().last().map_or(first_impact, |p| p.impact);
-    let report = simulate_composed(req, (t_truth, truth), &truth_path, &motion, &final_impact)?;
+    let truth = TimedBallState {
+        time: t_truth,
+        state: truth,
+    };
+    let report = simulate_composed(req, truth, &truth_path, &motion, &final_impact)?;
     let result = TrialResult {
         landing_error: report.landing_position_error,
         cleared_net: report.cleared_net,
@@ -479,7 +489,7 @@ pub fn run_trial_with_motion(
 /// (the measures against the planned impact `planned`).
 pub fn simulate_composed(
     req: &PlanRequest,
-    truth: (f64, BallState),
+    truth: TimedBallState,
     path: &HybridPath,
     motion: &ComposedMotion,
     planned: &ImpactPlan,

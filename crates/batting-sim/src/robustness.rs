@@ -35,10 +35,11 @@ use nalgebra::Vector3;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use batting_planner::plan::TimedBallState;
 use batting_planner::request::{BackwardMethod, BallSource, ContactModel, PlanRequest};
 use batting_planner::{Error, Plan, plan};
 
-use crate::simulate::{Outcome, SimulationReport, simulate};
+use crate::simulate::{Landing, Outcome, SimulationReport, simulate};
 
 /// The default σ of the ball position, per component, m (2 mm: a stereo
 /// high-speed camera; also the track noise default, [`batting_format::scenario::DEFAULT_POSITION_SIGMA`]).
@@ -277,7 +278,10 @@ pub fn truth_state(truth: &PlanRequest) -> Result<BallState, Error> {
 pub fn simulate_truth(truth: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Error> {
     let s = truth_state(truth)?;
     let mut p = plan.clone();
-    p.ball_start = (0.0, s);
+    p.ball_start = TimedBallState {
+        time: 0.0,
+        state: s,
+    };
     simulate(truth, &p)
 }
 
@@ -325,7 +329,13 @@ pub enum TrialOutcome {
 impl TrialOutcome {
     fn from_report(req: &PlanRequest, r: &SimulationReport) -> Self {
         match (r.outcome, r.contact, r.landing) {
-            (Outcome::Returned, Some(c), Some((_, landing))) => Self::Returned {
+            (
+                Outcome::Returned,
+                Some(c),
+                Some(Landing {
+                    position: landing, ..
+                }),
+            ) => Self::Returned {
                 contact: c.ball_position,
                 landing,
                 landing_error: (landing - req.target()).norm(),

@@ -7,7 +7,7 @@ use ball_dynamics::{BallState, FlightOptions, FullModel, table};
 use nalgebra::{SVector, Vector3};
 use rk45::{Control, Direction, Events, Options};
 
-use batting_planner::plan::{ImpactPlan, Plan};
+use batting_planner::plan::{ImpactPlan, Plan, TimedBallState};
 use batting_planner::request::PlanRequest;
 use batting_planner::stages::predict_return;
 use batting_planner::stroke::PaddlePose;
@@ -33,6 +33,15 @@ pub struct Contact {
     pub after: BallState,
 }
 
+/// Where and when a ball lands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Landing {
+    /// Landing time (scenario clock), s.
+    pub time: f64,
+    /// Landing point (the ball's centre), m.
+    pub position: Vector3<f64>,
+}
+
 /// The simulated stroke, with the paper's measures and signs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationReport {
@@ -40,8 +49,8 @@ pub struct SimulationReport {
     pub outcome: Outcome,
     /// The contact, if any.
     pub contact: Option<Contact>,
-    /// Landing time (scenario clock, s) and point (m), if the ball was hit.
-    pub landing: Option<(f64, Vector3<f64>)>,
+    /// Where and when the returned ball landed, if the ball was hit.
+    pub landing: Option<Landing>,
     /// Δt_i = planned − actual impact time, s.
     pub impact_time_error: Option<f64>,
     /// Δp_i = |planned − actual impact position of the ball centre|, m.
@@ -75,7 +84,10 @@ const MAX_SIM_ARCS: usize = MAX_BOUNCES + 1;
 /// state leaving a bounce) is integrated with the paddle-contact event, until the paddle
 /// meets the ball. A ball that does not bounce is one arc, as before.
 pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Error> {
-    let (t0, s0) = plan.ball_start;
+    let TimedBallState {
+        time: t0,
+        state: s0,
+    } = plan.ball_start;
     let t_end = plan.impact.time + req.params().delta + CONTACT_HORIZON;
     let path = if t_end > t0 {
         Some(HybridPath::new(
@@ -91,12 +103,16 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
     let bounces = path.as_ref().map_or(&[][..], |p| p.bounces());
     // On an arm, the paddle is where the joint plan puts it (forward kinematics): what is
     // simulated is what the arm does.
-    simulate_motion(req, (t0, s0), bounces, &plan.impact, |t| {
-        match &plan.joints {
+    simulate_motion(
+        req,
+        plan.ball_start,
+        bounces,
+        &plan.impact,
+        |t| match &plan.joints {
             Some(j) => j.paddle_at(t),
             None => plan.motion.eval(t),
-        }
-    })
+        },
+    )
 }
 
 /// The closed loop for any commanded paddle motion (`motion(t)`, e.g. a plan's, or the
@@ -105,13 +121,16 @@ pub fn simulate(req: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Erro
 /// against the planned impact `planned`.
 pub fn simulate_motion(
     req: &PlanRequest,
-    truth: (f64, BallState),
+    truth: TimedBallState,
     bounces: &[Bounce],
     planned: &ImpactPlan,
     motion: impl Fn(f64) -> Result<PaddlePose, Error>,
 ) -> Result<SimulationReport, Error> {
     let p = &req.params();
-    let (t0, s0) = truth;
+    let TimedBallState {
+        time: t0,
+        state: s0,
+    } = truth;
     let r = p.ball.r;
     // The first failure to evaluate the paddle's motion, reported after the flight (the
     // event function cannot return it): a motion that cannot be evaluated is not a miss.
@@ -236,7 +255,10 @@ pub fn simulate_motion(
             ball_position: before.position,
             after,
         }),
-        landing: Some((t_land, p_land)),
+        landing: Some(Landing {
+            time: t_land,
+            position: p_land,
+        }),
         impact_time_error: Some(planned.time - hit.t),
         impact_position_error: Some((planned.ball_position - before.position).norm()),
         landing_time_error: Some(planned.time + req.flight_time() - t_land),

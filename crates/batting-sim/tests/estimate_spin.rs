@@ -17,6 +17,7 @@ use ball_dynamics::hybrid::HybridPath;
 use ball_dynamics::{BallState, FlightOptions};
 use batting_format::Scenario;
 use batting_format::scenario::{BallSpin, EstimateWord, TrackPoint};
+use batting_planner::plan::TimedBallState;
 use batting_planner::{PlanRequest, plan};
 use batting_sim::robustness::SplitMix64;
 use batting_sim::simulate::simulate_motion;
@@ -79,11 +80,15 @@ fn landing(
         &FlightOptions::planning(),
     )
     .unwrap();
+    let start = TimedBallState {
+        time: start.0,
+        state: start.1,
+    };
     let report = simulate_motion(req, start, path.bounces(), &plan.impact, |t| {
         plan.motion.eval(t)
     })
     .unwrap();
-    let (_, l) = report.landing.expect("the returned ball lands");
+    let l = report.landing.expect("the returned ball lands").position;
     Vector2::new(l.x, l.y)
 }
 
@@ -107,7 +112,7 @@ fn an_estimated_spin_lands_within_its_covariance() {
     let req = s.to_request().unwrap();
     let p = plan(&req).unwrap();
     let est = p.ball_estimate.expect("the plan reports its spin estimate");
-    let (t1, x1) = p.ball_start;
+    let (t1, x1) = (p.ball_start.time, p.ball_start.state);
     assert!((t1 - 0.195).abs() < 1e-12, "{t1}");
     // The estimate's spin is the planned ball's.
     assert_eq!(x1.spin, est.spin);
@@ -160,7 +165,9 @@ fn an_estimated_spin_lands_within_its_covariance() {
     let req0 = s0.to_request().unwrap();
     let p0 = plan(&req0).unwrap();
     assert!(p0.ball_estimate.is_none());
-    let e0 = (landing(&req0, &p0, (0.0, true_ball)) - landing(&req0, &p0, p0.ball_start)).norm();
+    let e0 = (landing(&req0, &p0, (0.0, true_ball))
+        - landing(&req0, &p0, (p0.ball_start.time, p0.ball_start.state)))
+    .norm();
     eprintln!("zero-spin fit: landing error {:.1} mm", e0 * 1e3);
     assert!(err < e0, "estimated {err} m, zero spin {e0} m");
 }

@@ -62,8 +62,8 @@ fn exact_measurements_reproduce_the_first_plan_and_its_landing() {
     // And with the radius-aware contact each loop closes exactly (tests/paper_6_1.rs: only
     // the event location and the integrations separate plan and simulation; 1e-6 m there).
     let (ls, ll) = (
-        single.report.landing.unwrap().1,
-        looped.report.landing.unwrap().1,
+        single.report.landing.unwrap().position,
+        looped.report.landing.unwrap().position,
     );
     eprintln!(
         "landing error single {:.3e} m, replanned {:.3e} m, apart {:.2e} m",

@@ -212,7 +212,7 @@ fn an_exact_belief_reproduces_the_plain_simulation() {
     for (m, c) in VARIANTS {
         let req = robustness::variant_request(&sec61(), m, c);
         let report = simulate(&req, &plan(&req).unwrap()).unwrap();
-        let (_, landing) = report.landing.unwrap();
+        let landing = report.landing.unwrap().position;
         match robustness::run_trial(&req, &exact(state(&req))) {
             TrialOutcome::Returned {
                 landing: l,

@@ -19,7 +19,9 @@ class NoPlan(BattingError):
     """A valid request that has no plan (or whose solver failed).
 
     Attributes:
-        reason: ``"unreturnable"``, ``"infeasible"``, ``"spin_not_reachable"``,
+        reason: ``"unreturnable"``, ``"infeasible"``, ``"no_descent"`` (the return cannot
+            arrive descending at the target with this flight time, never comes down, or the
+            ball is below the floor at the impact), ``"spin_not_reachable"``,
             ``"early_contact"``, ``"not_converged"``, ``"capacity"`` or ``"failed"``.
         kind: the planner error's variant path, e.g. ``"Aero::NotConverged"``.
         quantities: the failure's numbers (SI units), e.g. ``{"peak": 7.1, "limit": 5.0,
