@@ -174,6 +174,54 @@ fn usage_errors() {
     );
 }
 
+/// The batch settings are checked by the planner's request constructor, as a scenario's
+/// are: a flight time beyond the 3 s return horizon, a non-finite spin or a target 1 km
+/// away are bad input (exit status 2) naming the option, before any ball is planned.
+#[test]
+fn settings_are_checked_as_a_scenarios_are() {
+    let f = temp_file("batch-settings", "json", BALLS);
+    let plane = ["batch", f.as_str(), "--impact-plane", "-0.2"];
+    let with = |extra: &[&str]| {
+        let mut args = plane.to_vec();
+        args.extend_from_slice(extra);
+        batting(&args, None)
+    };
+    assert_fails(
+        &with(&["--flight-time", "10"]),
+        2,
+        &["--flight-time", "10 s must lie in (0, 3] s"],
+    );
+    assert_fails(
+        &with(&["--flight-time", "0"]),
+        2,
+        &["--flight-time", "(0, 3]"],
+    );
+    assert_fails(
+        &with(&["--flight-time", "nan"]),
+        2,
+        &["--flight-time", "NaN"],
+    );
+    assert_fails(
+        &with(&["--spin-y", "inf"]),
+        2,
+        &["--spin-y", "not a finite number"],
+    );
+    assert_fails(
+        &with(&["--target=1000,0,0"]),
+        2,
+        &["--target", "exceeds the accepted 100 m"],
+    );
+    // The same flight time in a scenario file: the same check, the scenario's field name.
+    let mut v = common::reference_json("paper-6-1.json");
+    v["target"]["flight_time"] = serde_json::json!(10.0);
+    let s = temp_file("batch-settings-scenario", "json", &v.to_string());
+    assert_fails(
+        &batting(&["plan", &s], None),
+        2,
+        &["target.flight_time", "10 s must lie in (0, 3] s"],
+    );
+}
+
 #[test]
 fn plot_draws_the_struck_and_landed_balls() {
     let f = temp_file("batch-plot-balls", "json", BALLS);
