@@ -178,6 +178,13 @@ pub fn names_the_fault(e: &batting_planner::Error) -> bool {
         Error::InvalidField { field, reason } => {
             !field.is_empty() && m.starts_with(&format!("{field}: ")) && !reason.trim().is_empty()
         }
+        Error::NoPlan { field, reason } => {
+            !field.is_empty() && m.starts_with(&format!("{field}: ")) && !reason.trim().is_empty()
+        }
+        Error::Discontinuous { .. } => m.starts_with("replan continuity: ") && has_number,
+        Error::Internal { what } => {
+            !what.is_empty() && m.contains("this is a bug, please report it")
+        }
         Error::EarlyContact { .. } => m.starts_with("early contact") && m.contains("t = "),
         Error::Unreturnable { .. } => m.starts_with("unreturnable ball") && has_number,
         Error::Infeasible { quantity, .. } => {

@@ -109,6 +109,23 @@ fn impact_time_not_beyond_epsilon() {
     }
 }
 
+/// A valid scenario whose ball has fallen below the floor by the impact time is a physical
+/// outcome, not bad input: exit status 1, naming the field that leads there.
+#[test]
+fn a_ball_below_the_floor_at_the_impact_is_no_plan_not_bad_input() {
+    // The ball runs off the end of the table and falls to z ≈ −1.96 m by t_i = 0.599 s.
+    let f = temp_file(
+        "below-floor",
+        "json",
+        r#"{"ball":{"position":[1.2,0.2,0.6276779086676312],
+            "velocity":[-7.030813116393966,-1.7952613288860966,-2.6487916470099067],
+            "spin":[0.0,0.0,0.0]},
+          "impact":{"time":0.5993102175315995},
+          "target":{"position":[1.6,0.1,0.02],"flight_time":0.4,"spin":{"y":-100.0,"z":-100.0}}}"#,
+    );
+    assert_fails(&plan(&f), 1, &["impact.time", "below the floor"]);
+}
+
 #[test]
 fn unreachable_spin() {
     // |dw| must stay below e_c |dv| (about 83.6 1/m times a few m/s): 5000 rad/s is far out.

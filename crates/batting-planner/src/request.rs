@@ -292,13 +292,8 @@ fn bounded3(v: &Vector3<f64>, field: &'static str, max: f64, unit: &str) -> Resu
     Ok(())
 }
 
-/// The ball's checks (the track's against the impact time when the impact is at a time).
-fn check_ball(
-    ball: &BallSource,
-    impact: ImpactSelection,
-    impact_time: f64,
-    epsilon: f64,
-) -> Result<(), Error> {
+/// The ball's own checks.
+fn check_ball(ball: &BallSource) -> Result<(), Error> {
     match ball {
         BallSource::State(s) => {
             bounded3(&s.position, "ball.position", MAX_DISTANCE, "m")?;
@@ -374,19 +369,29 @@ fn check_ball(
                     ));
                 }
             }
-            if impact == ImpactSelection::Time {
-                let last = points[points.len() - 1].time;
-                if last > impact_time - epsilon {
-                    return Err(invalid(
-                        "ball.track",
-                        format!(
-                            "the last measurement (t = {last} s) must come before t_i - epsilon = {} s",
-                            impact_time - epsilon
-                        ),
-                    ));
-                }
-            }
         }
+    }
+    Ok(())
+}
+
+/// A track's last measurement before t_i − ε when the impact is at a fixed time.
+fn check_track_before_impact(
+    ball: &BallSource,
+    impact: ImpactSelection,
+    impact_time: f64,
+    epsilon: f64,
+) -> Result<(), Error> {
+    if let (BallSource::Track { points, .. }, ImpactSelection::Time) = (ball, impact)
+        && let Some(last) = points.last().map(|m| m.time)
+        && last > impact_time - epsilon
+    {
+        return Err(invalid(
+            "ball.track",
+            format!(
+                "the last measurement (t = {last} s) must come before t_i - epsilon = {} s",
+                impact_time - epsilon
+            ),
+        ));
     }
     Ok(())
 }
@@ -492,8 +497,9 @@ impl PlanRequest {
             robot,
         } = parts;
         params.validate()?;
-        check_ball(&ball, impact, impact_time, params.epsilon)?;
+        check_ball(&ball)?;
         check_impact(&impact, impact_time, params.epsilon)?;
+        check_track_before_impact(&ball, impact, impact_time, params.epsilon)?;
         let impact_time = if impact == ImpactSelection::Time {
             impact_time
         } else {
@@ -559,7 +565,8 @@ impl PlanRequest {
 
     /// The same request with another incoming ball (checked as by [`PlanRequest::new`]).
     pub fn with_ball(&self, ball: BallSource) -> Result<Self, Error> {
-        check_ball(&ball, self.impact, self.impact_time, self.params.epsilon)?;
+        check_ball(&ball)?;
+        check_track_before_impact(&ball, self.impact, self.impact_time, self.params.epsilon)?;
         Ok(Self {
             ball,
             ..self.clone()
@@ -570,8 +577,8 @@ impl PlanRequest {
     /// track against the new ε included).
     pub fn with_params(&self, params: PlannerParameters) -> Result<Self, Error> {
         params.validate()?;
-        check_ball(&self.ball, self.impact, self.impact_time, params.epsilon)?;
         check_impact(&self.impact, self.impact_time, params.epsilon)?;
+        check_track_before_impact(&self.ball, self.impact, self.impact_time, params.epsilon)?;
         Ok(Self {
             params,
             ..self.clone()
