@@ -465,8 +465,8 @@ fn check_limits(l: &PaddleLimits) -> Result<(), Error> {
         (l.max_acceleration, "paddle_limits.max_acceleration"),
         (l.max_angular_speed, "paddle_limits.max_angular_speed"),
     ] {
-        // +∞ is "no limit".
-        if !(v > 0.0) {
+        // +∞ is "no limit"; NaN fails the comparison.
+        if v.is_nan() || v <= 0.0 {
             return Err(invalid(field, format!("{v} must be finite and > 0")));
         }
     }
