@@ -788,7 +788,7 @@ mod tests {
             let with_same = case_scenario(&paper.protocol, c, Some(&same))?;
             let with_other = case_scenario(&paper.protocol, c, Some(&other))?;
             let speed = |s: &Scenario| -> Result<f64> {
-                match s.to_request()?.ball {
+                match s.to_request()?.ball() {
                     batting_planner::request::BallSource::State(b) => Ok(b.velocity.norm()),
                     _ => bail!("the case's ball is a state"),
                 }
@@ -799,7 +799,7 @@ mod tests {
                 "case {}: less drag needs a slower start",
                 c.name
             );
-            assert_eq!(with_other.to_request()?.params.ball.a_d, 0.4496);
+            assert_eq!(with_other.to_request()?.params().ball.a_d, 0.4496);
         }
         Ok(())
     }

@@ -212,7 +212,8 @@ fn plotted_ball_meets_the_simulated_contact_and_landing() {
     let ball = &trace.samples;
     let k = trace.contact.expect("the Sec. 6.1 stroke is returned");
     let c = run.report.contact.unwrap();
-    let (t_land, p_land) = run.report.landing.unwrap();
+    let landing = run.report.landing.unwrap();
+    let (t_land, p_land) = (landing.time, landing.position);
     // The plotted path is a second integration of the same flights (BallPath, rtol 1e-10,
     // atol 1e-12 over under a second: sub-micrometre, see FlightOptions::planning); the
     // contact sample is the simulated state itself.
@@ -220,7 +221,7 @@ fn plotted_ball_meets_the_simulated_contact_and_landing() {
     let (t_end, p_end) = *ball.last().unwrap();
     assert_eq!(t_end, t_land);
     assert!((p_end - p_land).norm() < 1e-6, "{p_end:?} vs {p_land:?}");
-    let (t0, s0) = run.plan.ball_start;
+    let (t0, s0) = (run.plan.ball_start.time, run.plan.ball_start.state);
     assert_eq!(ball[0], (t0, s0.position));
     // Times increase, spaced by at most the sample step.
     for w in ball.windows(2) {
@@ -276,7 +277,7 @@ fn ours_lands_closer_than_liu_in_the_comparison_data() {
     s.method = Some(BackwardMethod::Full);
     let full = StrokeRun::new(&s).unwrap();
     assert_eq!(liu.report.outcome, Outcome::Returned);
-    let target = full.request.target;
+    let target = full.request.target();
     let end = |r: &StrokeRun| r.ball_samples().unwrap().samples.last().unwrap().1;
     let (d_liu, d_full) = ((end(&liu) - target).norm(), (end(&full) - target).norm());
     assert!(d_full < d_liu, "ours {d_full} m vs Liu {d_liu} m");

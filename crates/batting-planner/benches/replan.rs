@@ -18,6 +18,7 @@ use std::hint::black_box;
 
 use ball_dynamics::{BallState, FlightOptions};
 use batting_format::Scenario;
+use batting_planner::plan::TimedBallState;
 use batting_planner::replan::{ReplanOptions, Replanned, Replanner, WarmGuess};
 use batting_planner::request::{BallSource, PaddleStart};
 use batting_planner::{Plan, PlanRequest, plan};
@@ -53,7 +54,7 @@ impl Case {
         let req = request();
         let mut replanner = Box::new(Replanner::new());
         let first = replanner
-            .plan_from(0.0, &req.paddle, &req, None, &WarmGuess::default())
+            .plan_from(0.0, &req.paddle(), &req, None, &WarmGuess::default())
             .unwrap()
             .plan;
         let (_, landing) = replanner.landing_sensitivity().unwrap();
@@ -69,11 +70,11 @@ impl Case {
             shooting: first.motion.trajectory.shooting_guess_at(t_now).ok(),
             landing: Some(landing),
         };
-        let BallSource::State(s0) = &req.ball else {
+        let BallSource::State(s0) = &req.ball() else {
             unreachable!()
         };
         let truth =
-            ball_dynamics::propagate(&req.params.ball, s0, t_now, &FlightOptions::planning())
+            ball_dynamics::propagate(&req.params().ball, s0, t_now, &FlightOptions::planning())
                 .unwrap()
                 .0;
         let mut refined = truth;
@@ -111,13 +112,17 @@ impl Case {
             shooting: previous.motion.trajectory.shooting_guess_at(t_now).ok(),
             landing: Some(landing),
         };
-        let BallSource::State(s0) = &case.req.ball else {
+        let BallSource::State(s0) = &case.req.ball() else {
             unreachable!()
         };
-        let truth =
-            ball_dynamics::propagate(&case.req.params.ball, s0, t_now, &FlightOptions::planning())
-                .unwrap()
-                .0;
+        let truth = ball_dynamics::propagate(
+            &case.req.params().ball,
+            s0,
+            t_now,
+            &FlightOptions::planning(),
+        )
+        .unwrap()
+        .0;
         let mut refined = truth;
         refined.position += Vector3::new(4e-4, -3e-4, 2e-4);
         refined.velocity += Vector3::new(3e-3, -2e-3, 2e-3);
@@ -130,9 +135,20 @@ impl Case {
 
     fn warm(&mut self, estimate: &(f64, BallState), warm: &WarmGuess) -> Replanned {
         self.replanner
-            .plan_from(self.t_now, &self.paddle, &self.req, Some(estimate), warm)
+            .plan_from(
+                self.t_now,
+                &self.paddle,
+                &self.req,
+                Some(&timed(estimate)),
+                warm,
+            )
             .unwrap()
     }
+}
+
+/// The replanner's form of an estimate `(t, state)`.
+fn timed(&(time, state): &(f64, BallState)) -> TimedBallState {
+    TimedBallState { time, state }
 }
 
 fn main() {
@@ -145,7 +161,7 @@ fn main() {
     let first = own
         .plan_from(
             0.0,
-            &case.req.paddle,
+            &case.req.paddle(),
             &case.req,
             None,
             &WarmGuess::default(),
@@ -157,7 +173,7 @@ fn main() {
             &first,
             0.25,
             &case.req,
-            Some(&refined),
+            Some(&timed(&refined)),
             &ReplanOptions::default(),
         )
         .unwrap();
@@ -255,7 +271,7 @@ fn replan_warm_without_sensitivity(bencher: Bencher) {
 #[divan::bench(args = [0.05, 0.25, 0.45])]
 fn replan_cold(bencher: Bencher, t_now: f64) {
     let mut case = Case::new(t_now);
-    let refined = case.refined;
+    let refined = timed(&case.refined);
     let cold = ReplanOptions { warm_start: false };
     bencher.bench_local(|| {
         case.replanner

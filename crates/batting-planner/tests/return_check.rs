@@ -3,9 +3,9 @@
 //! what a separate, tighter flight of the returned ball says.
 use ball_dynamics::{BallState, FlightOptions};
 use batting_format::Scenario;
-use batting_planner::plan;
 use batting_planner::request::BackwardMethod;
 use batting_planner::stages::predict_return;
+use batting_planner::{PlanRequest, plan};
 use nalgebra::Vector3;
 use test_support::reference_parsed;
 
@@ -24,17 +24,18 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
             .to_request()
             .unwrap();
         for (spin_z, flight_time, dy) in [
-            (0.0, base.flight_time, 0.0),
-            (30.0, base.flight_time, 0.1),
-            (-40.0, base.flight_time * 1.15, -0.2),
-            (0.0, base.flight_time * 0.85, 0.15),
+            (0.0, base.flight_time(), 0.0),
+            (30.0, base.flight_time(), 0.1),
+            (-40.0, base.flight_time() * 1.15, -0.2),
+            (0.0, base.flight_time() * 0.85, 0.15),
         ] {
             for method in [BackwardMethod::Full, BackwardMethod::Liu] {
-                let mut req = base.clone();
-                req.spin_after_yz.1 = spin_z;
-                req.flight_time = flight_time;
-                req.target += Vector3::new(0.0, dy, 0.0);
-                req.method = method;
+                let mut parts = base.clone().into_parts();
+                parts.spin_after.z = spin_z;
+                parts.flight_time = flight_time;
+                parts.target += Vector3::new(0.0, dy, 0.0);
+                parts.method = method;
+                let req = PlanRequest::new(parts).unwrap();
                 let Ok(plan) = plan(&req) else { continue };
                 let i = &plan.impact;
                 let batting_planner::stages::ReturnPrediction {
@@ -42,10 +43,10 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
                     landing_position: p,
                     net_clearance: net,
                 } = predict_return(
-                    &req.params.ball,
+                    &req.params().ball,
                     &BallState::new(i.ball_position, i.ball_velocity_after, i.ball_spin_after),
                     i.time,
-                    req.target.z,
+                    req.target().z,
                     &tight,
                 )
                 .unwrap();
@@ -66,7 +67,7 @@ fn the_predicted_return_is_a_flight_of_the_returned_ball() {
                     (a, b) => assert_eq!(a, b, "{what}"),
                 }
                 if method == BackwardMethod::Full {
-                    assert!((c.landing_position - req.target).norm() < 1e-8, "{what}");
+                    assert!((c.landing_position - req.target()).norm() < 1e-8, "{what}");
                     assert!(c.net_clearance.is_some(), "{what}");
                 }
                 checked += 1;

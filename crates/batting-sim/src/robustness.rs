@@ -35,10 +35,11 @@ use nalgebra::Vector3;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use batting_planner::plan::TimedBallState;
 use batting_planner::request::{BackwardMethod, BallSource, ContactModel, PlanRequest};
 use batting_planner::{Error, Plan, plan};
 
-use crate::simulate::{Outcome, SimulationReport, simulate};
+use crate::simulate::{Landing, Outcome, SimulationReport, simulate};
 
 /// The default σ of the ball position, per component, m (2 mm: a stereo
 /// high-speed camera; also the track noise default, [`batting_format::scenario::DEFAULT_POSITION_SIGMA`]).
@@ -188,24 +189,25 @@ impl Belief {
     /// The request the planner is given: `truth` with this ball and these parameters. The
     /// restitutions are clamped to their physical range [0, 1] (parameters.md; a belief
     /// beyond it is not a belief the planner can hold: `validate` would reject it).
-    pub fn request(&self, truth: &PlanRequest) -> PlanRequest {
-        let mut req = truth.clone();
-        req.ball = BallSource::State(self.ball);
-        let b = &mut req.params.ball;
+    pub fn request(&self, truth: &PlanRequest) -> Result<PlanRequest, Error> {
+        let mut params = *truth.params();
+        let b = &mut params.ball;
         b.a_d *= self.drag_factor;
         b.b_d *= self.drag_factor;
         b.a_l *= self.lift_factor;
         b.b_l *= self.lift_factor;
         b.table_restitution = (b.table_restitution * self.table_restitution_factor).clamp(0.0, 1.0);
-        let e_r = &mut req.params.paddle.e_r;
+        let e_r = &mut params.paddle.e_r;
         *e_r = (*e_r * self.paddle_restitution_factor).clamp(0.0, 1.0);
-        req
+        truth
+            .with_ball(BallSource::State(self.ball))?
+            .with_params(params)
     }
 }
 
 /// The truth's ball state at t = 0; errors for a track (the study perturbs a state).
 pub fn truth_state(truth: &PlanRequest) -> Result<BallState, Error> {
-    match &truth.ball {
+    match &truth.ball() {
         BallSource::State(s) => Ok(*s),
         BallSource::Track { .. } => Err(Error::InvalidField {
             field: "ball",
@@ -227,7 +229,10 @@ pub fn truth_state(truth: &PlanRequest) -> Result<BallState, Error> {
 pub fn simulate_truth(truth: &PlanRequest, plan: &Plan) -> Result<SimulationReport, Error> {
     let s = truth_state(truth)?;
     let mut p = plan.clone();
-    p.ball_start = (0.0, s);
+    p.ball_start = TimedBallState {
+        time: 0.0,
+        state: s,
+    };
     simulate(truth, &p)
 }
 
@@ -275,10 +280,16 @@ pub enum TrialOutcome {
 impl TrialOutcome {
     fn from_report(req: &PlanRequest, r: &SimulationReport) -> Self {
         match (r.outcome, r.contact, r.landing) {
-            (Outcome::Returned, Some(c), Some((_, landing))) => Self::Returned {
+            (
+                Outcome::Returned,
+                Some(c),
+                Some(Landing {
+                    position: landing, ..
+                }),
+            ) => Self::Returned {
                 contact: c.ball_position,
                 landing,
-                landing_error: (landing - req.target).norm(),
+                landing_error: (landing - req.target()).norm(),
                 cleared_net: r.cleared_net,
                 on_opponent_court: r.landed_on_opponent_court,
             },
@@ -302,8 +313,7 @@ impl TrialOutcome {
 /// Plans from `belief` and simulates the truth (`truth`, whose method and contact model are
 /// the planner's choices and are taken for the belief too).
 pub fn run_trial(truth: &PlanRequest, belief: &Belief) -> TrialOutcome {
-    let req = belief.request(truth);
-    let p = match plan(&req) {
+    let p = match belief.request(truth).and_then(|req| plan(&req)) {
         Ok(p) => p,
         Err(error) => {
             return TrialOutcome::Failed(TrialFailure {
@@ -520,10 +530,7 @@ pub fn variant_request(
     method: BackwardMethod,
     contact: ContactModel,
 ) -> PlanRequest {
-    let mut req = truth.clone();
-    req.method = method;
-    req.contact = contact;
-    req
+    truth.with_method(method).with_contact(contact)
 }
 
 /// Runs the study: `cfg.trials` trials of each of the four [`VARIANTS`] on `truth` (a

@@ -63,7 +63,7 @@ fn radius_aware_contact_closes_the_loop_exactly() {
     let req = reference_parsed("paper-6-1.json", Scenario::from_json)
         .to_request()
         .unwrap();
-    assert_eq!(req.contact, ContactModel::RadiusAware);
+    assert_eq!(req.contact(), ContactModel::RadiusAware);
     let plan = plan(&req).unwrap();
     let sim = simulate(&req, &plan).unwrap();
     eprintln!("{sim:#?}");
