@@ -59,6 +59,10 @@ struct RawJoint<'a> {
     upper: Option<f64>,
     velocity: Option<f64>,
     line: u32,
+    /// A joint type this chain cannot hold (`floating`, `planar`, or `mimic` for a joint
+    /// tied to another): an error only if the joint lies between the base and the tip, so
+    /// that a URDF whose gripper fingers mimic each other still loads its arm.
+    unsupported: Option<&'a str>,
 }
 
 fn parse_f64(s: &str) -> Option<f64> {
@@ -219,6 +223,13 @@ impl Chain {
         let mut acc = Frame::IDENTITY;
         for &ji in &path {
             let j = &joints[ji];
+            if let Some(kind) = j.unsupported {
+                return Err(LoadError::UnsupportedJoint {
+                    joint: j.name.to_string(),
+                    kind: kind.to_string(),
+                    line: j.line,
+                });
+            }
             let origin = acc.then(&j.origin);
             if j.kind == "fixed" {
                 acc = origin;
@@ -344,20 +355,13 @@ fn parse_joint<'a>(
         line,
     };
     let kind = node.attribute("type").ok_or(missing("type"))?;
-    if !matches!(kind, "revolute" | "continuous" | "prismatic" | "fixed")
-        || child(node, "mimic").is_some()
-    {
-        let kind = if child(node, "mimic").is_some() {
-            "mimic"
-        } else {
-            kind
-        };
-        return Err(LoadError::UnsupportedJoint {
-            joint: name.to_string(),
-            kind: kind.to_string(),
-            line,
-        });
-    }
+    let unsupported = if child(node, "mimic").is_some() {
+        Some("mimic")
+    } else if !matches!(kind, "revolute" | "continuous" | "prismatic" | "fixed") {
+        Some(kind)
+    } else {
+        None
+    };
     let link_attr = |tag, missing_what| {
         child(node, tag)
             .and_then(|c| c.attribute("link"))
@@ -422,5 +426,6 @@ fn parse_joint<'a>(
         upper,
         velocity,
         line,
+        unsupported,
     })
 }

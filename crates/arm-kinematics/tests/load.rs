@@ -193,3 +193,37 @@ fn bad_specs_are_rejected() {
     s.paddle_centre.x = f64::INFINITY;
     assert!(Chain::from_urdf(PLANAR3, &s).is_err());
 }
+
+#[test]
+fn unsupported_joints_off_the_chain_do_not_matter() {
+    // A gripper whose second finger mimics the first, and a floating joint to another
+    // body: neither lies between `a` and `c`, so the chain loads; asked for a chain through
+    // them, the loader refuses with the joint's name and type.
+    let urdf = r#"<robot name="r">
+<link name="a"/><link name="b"/><link name="c"/>
+<link name="f1"/><link name="f2"/><link name="other"/>
+<joint name="j1" type="revolute"><parent link="a"/><child link="b"/>
+<axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="2"/></joint>
+<joint name="j2" type="prismatic"><parent link="b"/><child link="c"/>
+<axis xyz="1 0 0"/><limit lower="0" upper="0.5" velocity="1"/></joint>
+<joint name="finger1" type="prismatic"><parent link="c"/><child link="f1"/>
+<limit lower="0" upper="0.04" velocity="0.2"/></joint>
+<joint name="finger2" type="prismatic"><parent link="c"/><child link="f2"/>
+<limit lower="0" upper="0.04" velocity="0.2"/><mimic joint="finger1"/></joint>
+<joint name="loose" type="floating"><parent link="a"/><child link="other"/></joint>
+</robot>"#;
+    let c = load(urdf, "a", "c").unwrap();
+    assert_eq!(c.dof(), 2);
+    let e = load(urdf, "a", "f2").unwrap_err();
+    assert!(
+        matches!(e, LoadError::UnsupportedJoint { ref joint, ref kind, .. }
+            if joint == "finger2" && kind == "mimic"),
+        "{e:?}"
+    );
+    let e = load(urdf, "a", "other").unwrap_err();
+    assert!(
+        matches!(e, LoadError::UnsupportedJoint { ref joint, ref kind, .. }
+            if joint == "loose" && kind == "floating"),
+        "{e:?}"
+    );
+}

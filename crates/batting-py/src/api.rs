@@ -22,6 +22,13 @@ use batting_planner::request::{BackwardMethod as Method, ContactModel};
 use batting_sim::output::SimulationOutput;
 use batting_sim::robustness::{self, StudyConfig};
 
+// The arm's kinematic chain (`batting.Robot`) and the scenario's robot object.
+pub use arm_kinematics::{
+    ArmError, Chain, ChainSpec, Frame as ArmFrame, JacobianPoint, Joint, JointKind, MAX_JOINTS,
+    MAX_URDF_BYTES,
+};
+pub use batting_format::robot::{BasePose, JointStart, PaddleMount, RobotSpec};
+
 /// Default rate of the commanded samples, Hz (the CLI's `--rate` default).
 pub const DEFAULT_COMMAND_RATE_HZ: f64 = batting_format::output::DEFAULT_COMMAND_RATE_HZ;
 /// The commanded motion runs until this long after t_i + δ, s.

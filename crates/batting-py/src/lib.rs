@@ -12,6 +12,7 @@ pub mod api;
 pub mod convert;
 pub mod errors;
 mod plan;
+mod robot;
 mod studies;
 
 use pyo3::prelude::*;
@@ -24,6 +25,7 @@ fn _batting(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::PyTrajectory>()?;
     m.add_class::<plan::PySimulationReport>()?;
     m.add_class::<studies::PyReplanner>()?;
+    m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(plan::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(plan::_plan_from_state, m)?)?;

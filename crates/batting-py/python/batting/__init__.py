@@ -15,7 +15,8 @@ angular velocity in its body frame. Arrays are numpy float64.
 Functions: :func:`plan`, :func:`simulate`, :func:`fit_track`, :func:`batch`,
 :func:`robustness` (with :func:`robustness_trials` and :func:`robustness_report` to split
 a study); classes :class:`Scenario`, :class:`Plan`, :class:`Trajectory`,
-:class:`SimulationReport`, :class:`Replanner`; exceptions :class:`BattingError`,
+:class:`SimulationReport`, :class:`Replanner`, :class:`Robot` (an arm's chain from
+its URDF: forward kinematics and the Jacobian); exceptions :class:`BattingError`,
 :class:`BadInput` (a ``ValueError``), :class:`NoPlan`, :class:`InternalError`.
 """
 
@@ -25,6 +26,7 @@ from ._errors import BadInput, BattingError, InternalError, NoPlan
 from ._batting import (
     Plan,
     Replanner,
+    Robot,
     Scenario,
     SimulationReport,
     Trajectory,
@@ -46,6 +48,7 @@ __all__ = [
     "NoPlan",
     "Plan",
     "Replanner",
+    "Robot",
     "Scenario",
     "SimulationReport",
     "Trajectory",
