@@ -24,8 +24,8 @@ use batting_sim::robustness::{self, StudyConfig};
 
 // The arm's kinematic chain (`batting.Robot`) and the scenario's robot object.
 pub use arm_kinematics::{
-    ArmError, Chain, ChainSpec, Frame as ArmFrame, JacobianPoint, Joint, JointKind, MAX_JOINTS,
-    MAX_URDF_BYTES,
+    ArmError, Chain, ChainSpec, Frame as ArmFrame, JacobianPoint, Joint, JointKind, LoadError,
+    MAX_JOINTS, MAX_URDF_BYTES,
 };
 pub use batting_format::robot::{BasePose, JointStart, PaddleMount, RobotSpec};
 

@@ -489,32 +489,27 @@ fn load_chain(
     let text = std::fs::read_to_string(path)
         .map_err(|e| errors::bad_input(py, format!("urdf: cannot read {}: {e}", path.display())))?;
     let mut spec = ChainSpec::new(base_link, tip_link);
-    let finite3 = |v: &[f64; 3], field: &str| -> PyResult<nalgebra::Vector3<f64>> {
-        match v.iter().position(|x| !x.is_finite()) {
-            Some(i) => Err(errors::bad_input(
-                py,
-                format!("{field}[{i}]: {} is not a finite number", v[i]),
-            )),
-            None => Ok(nalgebra::Vector3::new(v[0], v[1], v[2])),
-        }
-    };
+    // Finite, a rotation, a non-zero normal: checked by the loader (`LoadError::BadSpec`).
+    let v3 = |v: &[f64; 3]| nalgebra::Vector3::new(v[0], v[1], v[2]);
     if let Some(b) = base_pose {
-        spec.base_position = finite3(&b.position, "base_pose.position")?;
+        spec.base_position = v3(&b.position);
         for (i, row) in b.orientation.iter().enumerate() {
-            let r = finite3(row, &format!("base_pose.orientation[{i}]"))?;
             for j in 0..3 {
-                spec.base_orientation[(i, j)] = r[j];
+                spec.base_orientation[(i, j)] = row[j];
             }
         }
     }
     if let Some(m) = paddle_mount {
-        spec.paddle_centre = finite3(&m.position, "paddle_mount.position")?;
-        spec.paddle_normal = finite3(&m.normal, "paddle_mount.normal")?;
+        spec.paddle_centre = v3(&m.position);
+        spec.paddle_normal = v3(&m.normal);
     }
-    Chain::from_urdf(&text, &spec).map_err(|e| {
-        errors::bad_input(
+    Chain::from_urdf(&text, &spec).map_err(|e| match e {
+        api::LoadError::BadSpec { field, what } => {
+            errors::bad_input(py, format!("{field}: {what}"))
+        }
+        e => errors::bad_input(
             py,
             format!("urdf: {} ({})", e, path.display()).replace('\n', " "),
-        )
+        ),
     })
 }

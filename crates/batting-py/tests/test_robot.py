@@ -137,6 +137,7 @@ def test_fk_and_jacobian_match_pinocchio(name):
         worst_jac = max(
             worst_jac, np.abs(j - ref_j).max(), np.abs(jpad - ref_jp).max()
         )
+    print(f"{name}: worst FK {worst_fk:.2e}, Jacobian {worst_jac:.2e}")
     assert worst_fk <= TOL, f"{name}: FK differs from Pinocchio by {worst_fk:.3e}"
     assert worst_jac <= TOL, f"{name}: Jacobian differs from Pinocchio by {worst_jac:.3e}"
 
