@@ -25,9 +25,8 @@ Limits (rad/s, rad/s²; m/s, m/s² for the gantry axes) and their sources:
   `kMaxJointVelocity`/`kMaxJointAcceleration` hold the same numbers).
 - UR10 (CB3): q̇max = 120 °/s (base, shoulder), 180 °/s (elbow, wrists): the UR10 technical
   specifications sheet ("Joint speed"). Universal Robots publishes no joint acceleration
-  limit (the robot is torque-limited; Universal Robots' ROS driver says so in its
-  joint_limits.yaml and leaves acceleration to the user): ASSUMED 10 rad/s² on every joint,
-  the value of Universal Robots' MoveIt configuration for the UR10.
+  limit (the arm is torque-limited): ASSUMED 10 rad/s² on every joint, a round value below
+  the Panda's smallest, for an arm with a 1.3 m reach.
 - xArm7: q̇max = 180 °/s every joint (UFACTORY xArm7 specifications, "Joint speed"; the
   URDF's 3.14 rad/s). UFACTORY's datasheet gives no joint acceleration: ASSUMED 20 rad/s²
   (the Panda's wrist joints; the two arms share their payload class and a 7-axis layout).
