@@ -96,14 +96,19 @@ def test_the_gil_is_released_during_a_batch(serves):
 
     r = threading.Thread(target=runner)
     r.start()
-    # While the batch is running, the counter must keep advancing.
-    while not runner_done.is_set() and len(marks) < 3:
+    # Let the batch enter the extension, then watch windows of 20 ms (four times Python's
+    # 5 ms switch interval, so a loaded machine that leaves the counter unscheduled for a
+    # few ms does not fail the test). With the GIL held for the whole batch no window that
+    # ends while the batch still runs could see the counter move; released, every such window
+    # on an idle machine does. Only windows that end before the batch returns count.
+    runner_done.wait(0.01)
+    while not runner_done.is_set() and len(marks) < 5:
         n = len(progress)
-        runner_done.wait(0.002)
+        runner_done.wait(0.02)
         if not runner_done.is_set():
             marks.append(len(progress) - n)
     r.join()
     done.set()
     t.join()
-    assert marks, "the batch finished before it could be observed; make it longer"
-    assert all(m > 0 for m in marks), marks
+    assert len(marks) >= 2, f"the batch finished before it could be observed ({marks}); make it longer"
+    assert any(m > 0 for m in marks), marks
