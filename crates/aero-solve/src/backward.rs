@@ -208,6 +208,9 @@ pub struct BackwardStats {
     pub jacobian_flights: usize,
     /// Integrator work summed over all flights.
     pub integrator: rk45::Stats,
+    /// Chord steps taken in place of a variational flight (a residual flight with the last
+    /// Jacobian, where it was predicted to land), and how many of them landed.
+    pub chord_steps: (usize, usize),
 }
 
 impl BackwardStats {
@@ -401,6 +404,11 @@ struct Tracker<'a> {
     last_miss: f64,
     /// Whether the next Jacobian flight is the first of a cold start (`FIRST_JACOBIAN_TOL`).
     cold_first: bool,
+    /// Where the last Jacobian flight was flown (`v⁺`), and the relative accuracy of its
+    /// Jacobian (the flight's rtol): what [`Tracker::chord_lands`] needs.
+    jacobian_at: Option<(Vector3<f64>, f64)>,
+    /// Whether the last residual flight was coarse (its miss good to `COARSE_ACCURACY`).
+    last_coarse: bool,
 }
 
 /// A residual flight after a miss above this (m) is flown at `COARSE_FACTOR` times the
@@ -422,6 +430,15 @@ const COARSE_TOLERANCES_BELOW: f64 = 1e-6;
 /// the miss to about three digits (an error of 1e-4 of a 4 cm step is 4 µm, below the
 /// ≈ 80 µm the quadratic term leaves), at about 60 % of the steps of 1e-6.
 const FIRST_JACOBIAN_TOL: f64 = 1e-4;
+/// `C` of the Newton remainder `≈ C |m|²` from a miss `m` (1/m): the Sec. 6.1 request's
+/// 4.1 cm → 8.1e-5 m gives 0.048 /m; 0.1 /m, twice that, for the chord prediction
+/// ([`Tracker::chord_lands`]), whose requests fly up to 1 s with more spin.
+const NEWTON_CURVATURE: f64 = 0.1;
+/// Accuracy of a coarse residual flight's landing point, m (`COARSE_FACTOR` docs).
+const COARSE_ACCURACY: f64 = 3e-10;
+/// Accuracy of a residual flight at `FlightOptions::planning`, m (`MIN_LANDING_TOLERANCE`
+/// docs: ≈ 1e-11 m).
+const FINE_ACCURACY: f64 = 1e-11;
 
 impl<'a> Tracker<'a> {
     fn new(params: &'a Parameters, req: &'a BackwardRequest, opts: &'a BackwardOptions) -> Self {
@@ -437,6 +454,8 @@ impl<'a> Tracker<'a> {
             failure: None,
             last_miss: 0.0,
             cold_first: false,
+            jacobian_at: None,
+            last_coarse: false,
         }
     }
 
@@ -473,6 +492,7 @@ impl<'a> Tracker<'a> {
                     let miss = (end.position - self.req.target).norm();
                     if miss > 10.0 * self.opts.landing_tolerance {
                         self.last_miss = miss;
+                        self.last_coarse = true;
                         // The best miss so far, for the errors' reports: it cannot pass
                         // the landing test (above ten tolerances), so no answer comes from
                         // a coarse flight.
@@ -506,6 +526,7 @@ impl<'a> Tracker<'a> {
                 self.stats.add(&stats);
                 let miss = (end.position - self.req.target).norm();
                 self.last_miss = miss;
+                self.last_coarse = false;
                 if self.best.as_ref().is_none_or(|b| miss < b.2) {
                     self.best = Some((*v, end, miss));
                     self.best_crossings = crossings;
@@ -534,6 +555,7 @@ impl<'a> Tracker<'a> {
             Ok((end, jac, stats)) => {
                 self.stats.add(&stats);
                 self.jacobian = jac;
+                self.jacobian_at = Some((*v, integrator.rtol));
                 let miss = end.position - self.req.target;
                 self.last_miss = miss.norm();
                 Some((miss, jac))
@@ -543,6 +565,34 @@ impl<'a> Tracker<'a> {
                 None
             }
         }
+    }
+
+    /// Whether a chord step from `x` (miss `miss`, measured by the last residual flight)
+    /// with the last Jacobian is predicted to land within half the landing tolerance: the
+    /// step then replaces the Jacobian flight at `x` (one residual flight instead of a
+    /// variational and a residual one).
+    ///
+    /// The prediction: a Newton step from a miss `m` leaves `≈ C |m|²` (`NEWTON_CURVATURE`);
+    /// a Jacobian from `x_J` differs from the one at `x` by a relative `≈ 2 C |J (x − x_J)|`
+    /// (the same second derivative), plus its own integration error (its flight's rtol);
+    /// the chord step's error is that relative error times `|m|`; and the miss itself is
+    /// known only to the accuracy of its flight (`COARSE_ACCURACY` for a coarse one, else
+    /// `FINE_ACCURACY`), an error the step carries into its landing one for one.
+    fn chord_lands(&self, x: &Vector3<f64>, miss: &Vector3<f64>) -> bool {
+        let Some((x_j, rtol)) = self.jacobian_at else {
+            return false;
+        };
+        if self.opts.landing_tolerance > COARSE_TOLERANCES_BELOW || *x == x_j {
+            return false;
+        }
+        let m = miss.norm();
+        let relative = 2.0 * NEWTON_CURVATURE * (self.jacobian * (x - x_j)).norm() + rtol;
+        let measured = if self.last_coarse {
+            COARSE_ACCURACY
+        } else {
+            FINE_ACCURACY
+        };
+        relative * m + NEWTON_CURVATURE * m * m + measured <= 0.5 * self.opts.landing_tolerance
     }
 
     fn converged(&self) -> bool {
@@ -671,6 +721,19 @@ impl LeastSquaresProblem<f64, U3, U3> for Problem<'_> {
                 return None;
             }
             self.checkpoint.set((self.iterations.get(), best));
+        }
+        if self.jacobian.is_none()
+            && let Some(miss) = self.miss
+            && tracker.chord_lands(&self.x, &miss)
+            && let Some(dx) = tracker.jacobian.lu().solve(&miss)
+        {
+            // A chord step with the last Jacobian lands: no variational flight at x.
+            tracker.stats.chord_steps.0 += 1;
+            tracker.residual(&(self.x - dx));
+            if tracker.converged() {
+                tracker.stats.chord_steps.1 += 1;
+                return None;
+            }
         }
         self.iterations.set(self.iterations.get() + 1);
         match self.jacobian {

@@ -149,6 +149,65 @@ fn main() {
         .iter()
         .map(|s| s.to_request().expect("a physical scenario is valid"))
         .collect();
+    // `WORST_CASE_PICK=k1,k2,…` plans only those scenarios, `WORST_CASE_PICK_REPS` times
+    // each (default 1), and prints their stage times: one scenario under callgrind.
+    if let Ok(pick) = std::env::var("WORST_CASE_PICK") {
+        let reps: usize = std::env::var("WORST_CASE_PICK_REPS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(1);
+        for k in pick
+            .split(',')
+            .filter_map(|s| s.trim().parse::<usize>().ok())
+        {
+            let Some(r) = requests.get(k) else { continue };
+            for _ in 0..reps {
+                match black_box(plan(black_box(r))) {
+                    Ok(p) => {
+                        let t = p.timing;
+                        println!(
+                            "  #{k}: {:.0} µs: forward {:.0}, backward {:.0}, reset {:.0}, \
+                             trajectory {:.0}, checks {:.0} µs",
+                            t.total,
+                            t.forward,
+                            t.backward,
+                            t.reset_inverse,
+                            t.trajectory,
+                            t.total - t.forward - t.backward - t.reset_inverse - t.trajectory
+                        );
+                        // The backward solve alone, again, for its work counters.
+                        let i = &p.impact;
+                        let breq = aero_solve::BackwardRequest {
+                            impact_position: i.ball_position,
+                            velocity_before: i.ball_velocity_before,
+                            spin_before: i.ball_spin_before,
+                            spin_after_y: r.spin_after_yz.0,
+                            spin_after_z: r.spin_after_yz.1,
+                            target: r.target,
+                            flight_time: r.flight_time,
+                        };
+                        if let Ok(b) = aero_solve::backward(
+                            &r.params.ball,
+                            &breq,
+                            &aero_solve::BackwardOptions::default(),
+                        ) {
+                            println!(
+                                "    backward: {} iterations, {} residual + {} variational \
+                                 flights, chord steps (taken, landed) {:?}, {:?}",
+                                b.iterations,
+                                b.stats.residual_flights,
+                                b.stats.jacobian_flights,
+                                b.stats.chord_steps,
+                                b.stats.integrator
+                            );
+                        }
+                    }
+                    Err(e) => println!("  #{k}: failed: {e}"),
+                }
+            }
+        }
+        return;
+    }
     // Warm-up: caches and branch predictors on a few hundred plans, untimed.
     for r in requests.iter().take(200) {
         let _ = black_box(plan(black_box(r)));
@@ -160,9 +219,13 @@ fn main() {
     let (mut first, mut ok, mut failed) = (Vec::new(), Vec::new(), Vec::new());
     let mut kinds = std::collections::BTreeMap::<String, usize>::new();
     let mut times = Vec::with_capacity(n);
-    for r in &requests {
+    // The stage times of each `Ok` plan's fastest run, split by whether the paddle starts
+    // moving (shooting) or at rest: [forward, backward, reset, trajectory, checks].
+    let mut stages: [Vec<[f64; 5]>; 2] = [Vec::new(), Vec::new()];
+    for (r, scenario) in requests.iter().zip(&scenarios) {
         let mut best = f64::INFINITY;
         let mut outcome = None;
+        let mut best_stages = None;
         for rep in 0..REPEATS {
             let t0 = Instant::now();
             let res = black_box(plan(black_box(r)));
@@ -170,10 +233,25 @@ fn main() {
             if rep == 0 {
                 first.push(us);
             }
+            if us < best
+                && let Ok(p) = &res
+            {
+                let t = p.timing;
+                best_stages = Some([
+                    t.forward,
+                    t.backward,
+                    t.reset_inverse,
+                    t.trajectory,
+                    t.total - t.forward - t.backward - t.reset_inverse - t.trajectory,
+                ]);
+            }
             best = best.min(us);
             outcome.get_or_insert(res.map(|_| ()).map_err(|e| e.to_string()));
         }
         times.push(best);
+        if let Some(st) = best_stages {
+            stages[usize::from(scenario.paddle.is_some())].push(st);
+        }
         match outcome.unwrap() {
             Ok(()) => {
                 ok.push(best);
@@ -200,6 +278,23 @@ fn main() {
     line("failed", failed);
     println!("(first: the first run of each plan; the others: the fastest of its {REPEATS} runs)");
     println!("outcomes: {kinds:?}");
+    for (name, st) in ["at rest", "moving"].iter().zip(&stages) {
+        let median = |i: usize| {
+            let mut x: Vec<f64> = st.iter().map(|s| s[i]).collect();
+            x.sort_by(f64::total_cmp);
+            percentile(&x, 0.5)
+        };
+        println!(
+            "stage medians, paddle {name} (n = {}): forward {:.1}, backward {:.1}, reset {:.1}, \
+             trajectory {:.1}, checks {:.1} µs",
+            st.len(),
+            median(0),
+            median(1),
+            median(2),
+            median(3),
+            median(4)
+        );
+    }
     println!(
         "slowest: {:.1} µs, scenario {}",
         slowest.0,

@@ -27,6 +27,27 @@ use crate::{Error, arm, impact};
 /// workspace selection, its whole search, whose backward solutions and trajectories are not
 /// counted again in the other stages).
 pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
+    HYBRID_PATH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut slot) => plan_in(req, &mut slot),
+        // Only a re-entrant call could find it in use.
+        Err(_) => plan_in(req, &mut None),
+    })
+}
+
+std::thread_local! {
+    /// The storage of the incoming ball's hybrid path of [`plan`]: one per thread, made when
+    /// the thread first needs one and rebuilt in place after ([`HybridPath::rebuild`], the
+    /// same path bit for bit). A path made per plan initialised and moved its 128 kB of
+    /// segments, about 12 µs of a plan whose ball bounces before the impact (the
+    /// `hybrid_path_serve_1_5_s` rows of docs/PERFORMANCE.md). A path holds nothing between
+    /// plans, so sharing one changes no result; its parts are `Copy` (no destructor), so its
+    /// use allocates nothing.
+    static HYBRID_PATH: core::cell::RefCell<Option<HybridPath>> =
+        const { core::cell::RefCell::new(None) };
+}
+
+/// [`plan`] with `slot` as the storage of the hybrid path (filled if empty).
+fn plan_in(req: &PlanRequest, slot: &mut Option<HybridPath>) -> Result<Plan, Error> {
     let t_start = Instant::now();
     let p = &req.params;
     let opts = FlightOptions::planning();
@@ -60,15 +81,22 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         }
         _ => None,
     };
-    let path = match free_flight {
+    let path: Option<&HybridPath> = match free_flight {
         Some(_) => None,
-        None => Some(HybridPath::new(
-            &p.ball,
-            ball_start.0,
-            &ball_start.1,
-            horizon,
-            &opts,
-        )?),
+        None => {
+            if let Some(path) = slot.as_mut() {
+                path.rebuild(&p.ball, ball_start.0, &ball_start.1, horizon, &opts)?;
+            } else {
+                *slot = Some(HybridPath::new(
+                    &p.ball,
+                    ball_start.0,
+                    &ball_start.1,
+                    horizon,
+                    &opts,
+                )?);
+            }
+            slot.as_ref()
+        }
     };
     // The last impact configuration found (the workspace search's), the final IK's guess.
     let mut arm_guess: Option<arm::JointVec> = None;
