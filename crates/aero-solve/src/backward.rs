@@ -399,7 +399,7 @@ struct Tracker<'a> {
     /// The last flight failure, reported if nothing better happens.
     failure: Option<Error>,
     /// The miss (m) of the last flight of either kind, which decides whether the next
-    /// residual flight may be coarse (`COARSE_ABOVE`); 0 before the first (a first
+    /// residual flight may be coarse (`coarse_after`); 0 before the first (a first
     /// residual flight, of a warm start's guess, is never coarse).
     last_miss: f64,
     /// Whether the next Jacobian flight is the first of a cold start (`FIRST_JACOBIAN_TOL`).
@@ -411,14 +411,24 @@ struct Tracker<'a> {
     last_coarse: bool,
 }
 
-/// A residual flight after a miss above this (m) is flown at `COARSE_FACTOR` times the
-/// tolerances of `BackwardOptions::flight`: from a miss `m` a Newton step lands within
-/// `≈ C m²` with `C ≈ 0.05 /m` (the Sec. 6.1 request: 4.1 cm, then 8.1e-5 m, then
-/// 4.7e-10 m), so after a miss above 3e-4 m the next point still misses by more than the
-/// 1e-9 m tolerance and its flight only steers the next step, for which an error of
-/// ≈ 3e-10 m is as good as 1e-11 m. Such a flight never decides convergence; if it lands
-/// within ten tolerances after all, the point is flown again at the full tolerances.
-const COARSE_ABOVE: f64 = 3e-4;
+/// Whether the residual flight of the trial point after a miss `m` (m) may be coarse
+/// (`COARSE_FACTOR` times the tolerances of `BackwardOptions::flight`) in a solve to
+/// `tolerance` (m).
+///
+/// From a miss `m` a Newton step lands within `≈ C m²` (`NEWTON_CURVATURE`). A coarse
+/// flight's miss is off by up to `COARSE_ACCURACY` (and more on long spinning flights:
+/// 1.2e-9 m was seen), and the step computed from it carries that error into its own
+/// landing one for one: so the flight at the trial point `x₁` may be coarse only if the
+/// point after it, `x₂`, is not expected to land either — `C (C m²)² > 10 × tolerance`
+/// (with 1e-9 m: `m` above 5.6 cm). (A coarse flight after any miss that only rules out
+/// `x₁` landing — 3e-4 m — left the next step 1.2e-9 m off on a 0.98 s sidespin return
+/// and cost a residual flight more than the fine one.) Such a flight never decides
+/// convergence; if it lands within ten tolerances after all, the point is flown again at
+/// the full tolerances.
+fn coarse_after(m: f64, tolerance: f64) -> bool {
+    let next = NEWTON_CURVATURE * m * m;
+    tolerance <= COARSE_TOLERANCES_BELOW && NEWTON_CURVATURE * next * next > 10.0 * tolerance
+}
 /// Tolerance factor of the coarse residual flights: rtol 3e-9 for the planning 1e-10
 /// (about half the steps, step ∝ tol^{1/5}), a state good to ≈ 3e-10 m.
 const COARSE_FACTOR: f64 = 30.0;
@@ -469,13 +479,13 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    /// A residual flight at `v`: coarse after a large miss (`COARSE_ABOVE`), else at
+    /// A residual flight at `v`: coarse after a large miss (`coarse_after`), else at
     /// `BackwardOptions::flight`.
     fn residual(&mut self, v: &Vector3<f64>) -> Eval {
         if !self.speed_ok(v) {
             return None;
         }
-        if self.last_miss > COARSE_ABOVE && self.opts.landing_tolerance <= COARSE_TOLERANCES_BELOW {
+        if coarse_after(self.last_miss, self.opts.landing_tolerance) {
             let mut coarse = self.opts.flight;
             coarse.integrator.rtol *= COARSE_FACTOR;
             coarse.integrator.atol *= COARSE_FACTOR;
@@ -727,7 +737,6 @@ impl LeastSquaresProblem<f64, U3, U3> for Problem<'_> {
             && tracker.chord_lands(&self.x, &miss)
             && let Some(dx) = tracker.jacobian.lu().solve(&miss)
         {
-            // A chord step with the last Jacobian lands: no variational flight at x.
             tracker.stats.chord_steps.0 += 1;
             tracker.residual(&(self.x - dx));
             if tracker.converged() {
