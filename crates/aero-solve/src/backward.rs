@@ -444,6 +444,9 @@ const FIRST_JACOBIAN_TOL: f64 = 1e-4;
 /// 4.1 cm → 8.1e-5 m gives 0.048 /m; 0.1 /m, twice that, for the chord prediction
 /// ([`Tracker::chord_lands`]), whose requests fly up to 1 s with more spin.
 const NEWTON_CURVATURE: f64 = 0.1;
+/// Most chord steps in place of one variational flight of a cold solve
+/// ([`Tracker::chord_steps`]).
+const MAX_COLD_CHORD_STEPS: usize = 2;
 /// Accuracy of a coarse residual flight's landing point, m (`COARSE_FACTOR` docs).
 const COARSE_ACCURACY: f64 = 3e-10;
 /// Accuracy of a residual flight at `FlightOptions::planning`, m (`MIN_LANDING_TOLERANCE`
@@ -577,32 +580,42 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    /// Whether a chord step from `x` (miss `miss`, measured by the last residual flight)
-    /// with the last Jacobian is predicted to land within half the landing tolerance: the
-    /// step then replaces the Jacobian flight at `x` (one residual flight instead of a
-    /// variational and a residual one).
+    /// How many chord steps from `x` (miss `miss`, measured by the last residual flight)
+    /// with the last Jacobian are predicted to land within half the landing tolerance (1
+    /// or at most [`MAX_COLD_CHORD_STEPS`]; `None`: more): those steps' residual flights
+    /// then replace the variational flight at `x` and the residual flight after it (a
+    /// variational flight costs about two residual ones: 24 components, at a third of the
+    /// steps).
     ///
     /// The prediction: a Newton step from a miss `m` leaves `≈ C |m|²` (`NEWTON_CURVATURE`);
-    /// a Jacobian from `x_J` differs from the one at `x` by a relative `≈ 2 C |J (x − x_J)|`
+    /// a Jacobian from `x_J` differs from the one at `x` by a relative `r ≈ 2 C |J (x − x_J)|`
     /// (the same second derivative), plus its own integration error (its flight's rtol);
-    /// the chord step's error is that relative error times `|m|`; and the miss itself is
-    /// known only to the accuracy of its flight (`COARSE_ACCURACY` for a coarse one, else
-    /// `FINE_ACCURACY`), an error the step carries into its landing one for one.
-    fn chord_lands(&self, x: &Vector3<f64>, miss: &Vector3<f64>) -> bool {
-        let Some((x_j, rtol)) = self.jacobian_at else {
-            return false;
-        };
+    /// so a chord step leaves `≈ r |m| + C |m|²`; and the miss itself is known only to the
+    /// accuracy of its flight (`COARSE_ACCURACY` for a coarse one, else `FINE_ACCURACY`),
+    /// an error the step carries into its landing one for one. A second step is counted on
+    /// only if the first is predicted to cut the miss at least tenfold.
+    fn chord_steps(&self, x: &Vector3<f64>, miss: &Vector3<f64>) -> Option<usize> {
+        let (x_j, rtol) = self.jacobian_at?;
         if self.opts.landing_tolerance > COARSE_TOLERANCES_BELOW || *x == x_j {
-            return false;
+            return None;
         }
-        let m = miss.norm();
         let relative = 2.0 * NEWTON_CURVATURE * (self.jacobian * (x - x_j)).norm() + rtol;
+        let step = |m: f64, measured: f64| relative * m + NEWTON_CURVATURE * m * m + measured;
+        let m = miss.norm();
         let measured = if self.last_coarse {
             COARSE_ACCURACY
         } else {
             FINE_ACCURACY
         };
-        relative * m + NEWTON_CURVATURE * m * m + measured <= 0.5 * self.opts.landing_tolerance
+        let goal = 0.5 * self.opts.landing_tolerance;
+        let first = step(m, measured);
+        if first <= goal {
+            Some(1)
+        } else if first <= 0.1 * m && step(first, FINE_ACCURACY) <= goal {
+            Some(MAX_COLD_CHORD_STEPS)
+        } else {
+            None
+        }
     }
 
     fn converged(&self) -> bool {
@@ -734,14 +747,29 @@ impl LeastSquaresProblem<f64, U3, U3> for Problem<'_> {
         }
         if self.jacobian.is_none()
             && let Some(miss) = self.miss
-            && tracker.chord_lands(&self.x, &miss)
-            && let Some(dx) = tracker.jacobian.lu().solve(&miss)
+            && let Some(steps) = tracker.chord_steps(&self.x, &miss)
         {
-            tracker.stats.chord_steps.0 += 1;
-            tracker.residual(&(self.x - dx));
-            if tracker.converged() {
-                tracker.stats.chord_steps.1 += 1;
-                return None;
+            // Chord steps with the last Jacobian are predicted to land: their residual
+            // flights instead of a variational flight at x (which is flown only if they
+            // miss; the iteration then goes on from x).
+            let lu = tracker.jacobian.lu();
+            let (mut x, mut m) = (self.x, miss);
+            for _ in 0..steps {
+                let Some(dx) = lu.solve(&m) else { break };
+                tracker.stats.chord_steps.0 += 1;
+                x -= dx;
+                let Some(end) = tracker.residual(&x) else {
+                    break;
+                };
+                if tracker.converged() {
+                    tracker.stats.chord_steps.1 += 1;
+                    return None;
+                }
+                let next = end.position - tracker.req.target;
+                if next.norm() > 0.1 * m.norm() {
+                    break;
+                }
+                m = next;
             }
         }
         self.iterations.set(self.iterations.get() + 1);

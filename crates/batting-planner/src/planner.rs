@@ -224,8 +224,13 @@ fn plan_in(req: &PlanRequest, slot: &mut Option<HybridPath>) -> Result<Plan, Err
         ball_spin_after: paddle.spin_after,
     };
 
-    // The plan checks itself: its predicted return, and no contact before the impact.
-    let early_contact_clearance = if let (true, Some(path)) = (on_path, &path) {
+    // The plan checks itself: its predicted return, and no contact before the impact. A
+    // hybrid path built for a ball that then did not bounce before t_i (one that crosses
+    // the net plane, or comes down beside the table) is the ball's flight at the same
+    // planning tolerances over the whole arc: the check reads it rather than flying the
+    // ball again.
+    let covers_arc = |path: &&HybridPath| on_path || path.t_end() >= motion.arc_end();
+    let early_contact_clearance = if let Some(path) = path.filter(covers_arc) {
         crate::contact::early_contact_clearance_on_path(p, path, &motion)?
     } else {
         crate::contact::early_contact_clearance(p, &ball_start, &motion)?
