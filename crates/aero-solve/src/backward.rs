@@ -73,9 +73,10 @@ pub struct BackwardOptions {
     pub max_speed: f64,
     /// Integration of the residual flights, which decide convergence: the landing error is
     /// that of [`crate::flight::propagate`] (the full model split at the kinks of `f`)
-    /// with these options. Default [`FlightOptions::planning`]. (A trial point after a miss
-    /// above 3e-4 m, which cannot land yet, is flown at 30 times these tolerances when
-    /// `landing_tolerance` ≤ 1e-6 m; such a flight never decides convergence.)
+    /// with these options. Default [`FlightOptions::planning`]. (When `landing_tolerance`
+    /// ≤ 1e-6 m, a trial point after a miss so large that neither it nor the point after
+    /// it can land — above 5.6 cm for 1e-9 m — is flown at 30 times these tolerances; such
+    /// a flight never decides convergence.)
     pub flight: FlightOptions,
     /// Integration of the flights with variational equations, which give the Jacobian (and
     /// the residual of the initial guess, whose miss is centimetres). Default rtol = 1e-6,

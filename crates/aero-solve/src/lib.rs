@@ -37,17 +37,29 @@
 //!   point, where MINPACK asks for the Jacobian: the problem then ends the minimisation.
 //! - **Three kinds of flight.** The residual of a trial point that may be the answer is a
 //!   plain full-model flight at [`ball_dynamics::FlightOptions::planning`] (rtol 1e-10) —
-//!   the accuracy the landing test needs. After a miss above 3e-4 m the next trial point
-//!   cannot land yet (a Newton step leaves ≈ 0.05 m⁻¹ × miss², more than the 1e-9 m
-//!   tolerance), so its flight only steers the next step and is flown at 30 times the
-//!   tolerances (rtol 3e-9, a state good to ≈ 3e-10 m, about half the steps); such a flight
-//!   never decides convergence (one that lands within ten tolerances after all is flown
-//!   again at the full ones). The Jacobian comes from a separate flight of the 24-component
+//!   the accuracy the landing test needs. A Newton step from a miss `m` leaves
+//!   `≈ C m²` (`C` ≈ 0.05 /m measured; 0.1 /m assumed), and an error of the miss passes
+//!   into the next step's landing one for one: so only after a miss so large that neither
+//!   the next trial point nor the one after it can land (above 5.6 cm for 1e-9 m) is the
+//!   next flight flown at 30 times the tolerances (rtol 3e-9, a state good to ≈ 3e-10 m,
+//!   about half the steps); such a flight never decides convergence (one that lands within
+//!   ten tolerances after all is flown again at the full ones). (After any miss above
+//!   3e-4 m, as before, a 0.98 s sidespin return's coarse miss was 1.2e-9 m off and its
+//!   step missed the tolerance.) The Jacobian comes from a separate flight of the 24-component
 //!   variational system at rtol 1e-6 (state good to ≈ 1e-8 m, Jacobian to ≈ 1e-8 s), flown
 //!   only at accepted points that have not landed yet; that flight's miss is also the
 //!   residual of the initial guess — whose flight, centimetres off, is at rtol 1e-4 (its
 //!   Newton step needs three digits). A Newton step with a Jacobian good to a relative 1e-8
 //!   converges as fast as with the exact one.
+//! - **Chord steps.** At an accepted point whose miss is small, one or two chord steps
+//!   with the last Jacobian (residual flights only) are taken instead of a variational
+//!   flight when they are predicted to land within half the tolerance: that Jacobian differs
+//!   from the one at the point by a relative `≈ 2 C |J Δv⁺|`, so a chord step leaves
+//!   `≈ 2 C |J Δv⁺| m + C m²` plus the miss's own flight error. If they do not land, the
+//!   variational flight is flown after all and the iteration goes on from the point. On
+//!   the random requests of the planner's worst-case benchmark that were looked at (six,
+//!   sidespin up to 100 rad/s, flights up to 1 s) each solve flew one variational flight
+//!   fewer (3 → 2), the Sec. 6.1 request none fewer (its second step lands).
 //!   The Sec. 6.1 request takes 2 iterations: Liu's guess misses by 4.1 cm in the full
 //!   model, then 8.1e-5 m, then 4.7e-10 m — 4 flights in all.
 //! - **Kinks.** With sidespin the flights are integrated in pieces between the kinks of
