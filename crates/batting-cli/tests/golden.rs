@@ -19,6 +19,16 @@
 //!   impact 6.0e-9 rad/s, velocity after 2.0e-9 m/s, landing error 1.1e-9 m (the largest
 //!   landing error is 1.15e-9 m now, 1.22e-9 m before), impact time 1.6e-12 s.
 //!
+//! Regenerated again after the backward solve's chord steps and its coarse flights only two
+//! steps from landing (and the early-contact check reading the hybrid path where one covers
+//! the arc), which again stop the backward solve at other iterates inside its 1e-9 m
+//! tolerance. No count, outcome or string changed (the serves batch: every serve's outcome
+//! and reason as in the build before the cold-plan speed work); the numbers moved, at most:
+//! plans' costs by 6.2e-8 (paper Sec. 6.1: 1.4e-8), command accelerations 2.3e-8 m/s²
+//! (5.3e-9), spin after impact 2.7e-9 rad/s, velocity after impact 8.1e-10 m/s;
+//! simulations' landing point 3.2e-10 m, landing time 1.2e-10 s; the robustness study's
+//! nominal landing error 3.2e-10 m, landing-error percentiles 8.0e-11 m.
+//!
 //! Kept small: the plans at a 20 Hz command rate, a 200-trial study, and, for the batch over
 //! the 2,704 DeepMind serves (1-2 MB of output per mode), only the SHA-256 of the output.
 
