@@ -585,8 +585,9 @@ impl<'a> Tracker<'a> {
     /// with the last Jacobian are predicted to land within half the landing tolerance (1
     /// or at most [`MAX_COLD_CHORD_STEPS`]; `None`: more): those steps' residual flights
     /// then replace the variational flight at `x` and the residual flight after it (a
-    /// variational flight costs about two residual ones: 24 components, at a third of the
-    /// steps).
+    /// variational flight integrates 24 components, after a pre-pass of the 6 to find the
+    /// kinks; on the benchmark's sidespin returns two chord flights cost fewer instructions
+    /// than one variational and one residual flight: docs/PERFORMANCE.md).
     ///
     /// The prediction: a Newton step from a miss `m` leaves `≈ C |m|²` (`NEWTON_CURVATURE`);
     /// a Jacobian from `x_J` differs from the one at `x` by a relative `r ≈ 2 C |J (x − x_J)|`
