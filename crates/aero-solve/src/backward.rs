@@ -73,9 +73,10 @@ pub struct BackwardOptions {
     pub max_speed: f64,
     /// Integration of the residual flights, which decide convergence: the landing error is
     /// that of [`crate::flight::propagate`] (the full model split at the kinks of `f`)
-    /// with these options. Default [`FlightOptions::planning`]. (A trial point after a miss
-    /// above 3e-4 m, which cannot land yet, is flown at 30 times these tolerances when
-    /// `landing_tolerance` ≤ 1e-6 m; such a flight never decides convergence.)
+    /// with these options. Default [`FlightOptions::planning`]. (When `landing_tolerance`
+    /// ≤ 1e-6 m, a trial point after a miss so large that neither it nor the point after
+    /// it can land — above 5.6 cm for 1e-9 m — is flown at 30 times these tolerances; such
+    /// a flight never decides convergence.)
     pub flight: FlightOptions,
     /// Integration of the flights with variational equations, which give the Jacobian (and
     /// the residual of the initial guess, whose miss is centimetres). Default rtol = 1e-6,
@@ -208,6 +209,9 @@ pub struct BackwardStats {
     pub jacobian_flights: usize,
     /// Integrator work summed over all flights.
     pub integrator: rk45::Stats,
+    /// Chord steps taken in place of a variational flight (a residual flight with the last
+    /// Jacobian, where it was predicted to land), and how many of them landed.
+    pub chord_steps: (usize, usize),
 }
 
 impl BackwardStats {
@@ -396,21 +400,36 @@ struct Tracker<'a> {
     /// The last flight failure, reported if nothing better happens.
     failure: Option<Error>,
     /// The miss (m) of the last flight of either kind, which decides whether the next
-    /// residual flight may be coarse (`COARSE_ABOVE`); 0 before the first (a first
+    /// residual flight may be coarse (`coarse_after`); 0 before the first (a first
     /// residual flight, of a warm start's guess, is never coarse).
     last_miss: f64,
     /// Whether the next Jacobian flight is the first of a cold start (`FIRST_JACOBIAN_TOL`).
     cold_first: bool,
+    /// Where the last Jacobian flight was flown (`v⁺`), and the relative accuracy of its
+    /// Jacobian (the flight's rtol): what [`Tracker::chord_lands`] needs.
+    jacobian_at: Option<(Vector3<f64>, f64)>,
+    /// Whether the last residual flight was coarse (its miss good to `COARSE_ACCURACY`).
+    last_coarse: bool,
 }
 
-/// A residual flight after a miss above this (m) is flown at `COARSE_FACTOR` times the
-/// tolerances of `BackwardOptions::flight`: from a miss `m` a Newton step lands within
-/// `≈ C m²` with `C ≈ 0.05 /m` (the Sec. 6.1 request: 4.1 cm, then 8.1e-5 m, then
-/// 4.7e-10 m), so after a miss above 3e-4 m the next point still misses by more than the
-/// 1e-9 m tolerance and its flight only steers the next step, for which an error of
-/// ≈ 3e-10 m is as good as 1e-11 m. Such a flight never decides convergence; if it lands
-/// within ten tolerances after all, the point is flown again at the full tolerances.
-const COARSE_ABOVE: f64 = 3e-4;
+/// Whether the residual flight of the trial point after a miss `m` (m) may be coarse
+/// (`COARSE_FACTOR` times the tolerances of `BackwardOptions::flight`) in a solve to
+/// `tolerance` (m).
+///
+/// From a miss `m` a Newton step lands within `≈ C m²` (`NEWTON_CURVATURE`). A coarse
+/// flight's miss is off by up to `COARSE_ACCURACY` (and more on long spinning flights:
+/// 1.2e-9 m was seen), and the step computed from it carries that error into its own
+/// landing one for one: so the flight at the trial point `x₁` may be coarse only if the
+/// point after it, `x₂`, is not expected to land either — `C (C m²)² > 10 × tolerance`
+/// (with 1e-9 m: `m` above 5.6 cm). (A coarse flight after any miss that only rules out
+/// `x₁` landing — 3e-4 m — left the next step 1.2e-9 m off on a 0.98 s sidespin return
+/// and cost a residual flight more than the fine one.) Such a flight never decides
+/// convergence; if it lands within ten tolerances after all, the point is flown again at
+/// the full tolerances.
+fn coarse_after(m: f64, tolerance: f64) -> bool {
+    let next = NEWTON_CURVATURE * m * m;
+    tolerance <= COARSE_TOLERANCES_BELOW && NEWTON_CURVATURE * next * next > 10.0 * tolerance
+}
 /// Tolerance factor of the coarse residual flights: rtol 3e-9 for the planning 1e-10
 /// (about half the steps, step ∝ tol^{1/5}), a state good to ≈ 3e-10 m.
 const COARSE_FACTOR: f64 = 30.0;
@@ -422,6 +441,18 @@ const COARSE_TOLERANCES_BELOW: f64 = 1e-6;
 /// the miss to about three digits (an error of 1e-4 of a 4 cm step is 4 µm, below the
 /// ≈ 80 µm the quadratic term leaves), at about 60 % of the steps of 1e-6.
 const FIRST_JACOBIAN_TOL: f64 = 1e-4;
+/// `C` of the Newton remainder `≈ C |m|²` from a miss `m` (1/m): the Sec. 6.1 request's
+/// 4.1 cm → 8.1e-5 m gives 0.048 /m; 0.1 /m, twice that, for the chord prediction
+/// ([`Tracker::chord_lands`]), whose requests fly up to 1 s with more spin.
+const NEWTON_CURVATURE: f64 = 0.1;
+/// Most chord steps in place of one variational flight of a cold solve
+/// ([`Tracker::chord_steps`]).
+const MAX_COLD_CHORD_STEPS: usize = 2;
+/// Accuracy of a coarse residual flight's landing point, m (`COARSE_FACTOR` docs).
+const COARSE_ACCURACY: f64 = 3e-10;
+/// Accuracy of a residual flight at `FlightOptions::planning`, m (`MIN_LANDING_TOLERANCE`
+/// docs: ≈ 1e-11 m).
+const FINE_ACCURACY: f64 = 1e-11;
 
 impl<'a> Tracker<'a> {
     fn new(params: &'a Parameters, req: &'a BackwardRequest, opts: &'a BackwardOptions) -> Self {
@@ -437,6 +468,8 @@ impl<'a> Tracker<'a> {
             failure: None,
             last_miss: 0.0,
             cold_first: false,
+            jacobian_at: None,
+            last_coarse: false,
         }
     }
 
@@ -450,13 +483,13 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    /// A residual flight at `v`: coarse after a large miss (`COARSE_ABOVE`), else at
+    /// A residual flight at `v`: coarse after a large miss (`coarse_after`), else at
     /// `BackwardOptions::flight`.
     fn residual(&mut self, v: &Vector3<f64>) -> Eval {
         if !self.speed_ok(v) {
             return None;
         }
-        if self.last_miss > COARSE_ABOVE && self.opts.landing_tolerance <= COARSE_TOLERANCES_BELOW {
+        if coarse_after(self.last_miss, self.opts.landing_tolerance) {
             let mut coarse = self.opts.flight;
             coarse.integrator.rtol *= COARSE_FACTOR;
             coarse.integrator.atol *= COARSE_FACTOR;
@@ -473,6 +506,7 @@ impl<'a> Tracker<'a> {
                     let miss = (end.position - self.req.target).norm();
                     if miss > 10.0 * self.opts.landing_tolerance {
                         self.last_miss = miss;
+                        self.last_coarse = true;
                         // The best miss so far, for the errors' reports: it cannot pass
                         // the landing test (above ten tolerances), so no answer comes from
                         // a coarse flight.
@@ -506,6 +540,7 @@ impl<'a> Tracker<'a> {
                 self.stats.add(&stats);
                 let miss = (end.position - self.req.target).norm();
                 self.last_miss = miss;
+                self.last_coarse = false;
                 if self.best.as_ref().is_none_or(|b| miss < b.2) {
                     self.best = Some((*v, end, miss));
                     self.best_crossings = crossings;
@@ -534,6 +569,7 @@ impl<'a> Tracker<'a> {
             Ok((end, jac, stats)) => {
                 self.stats.add(&stats);
                 self.jacobian = jac;
+                self.jacobian_at = Some((*v, integrator.rtol));
                 let miss = end.position - self.req.target;
                 self.last_miss = miss.norm();
                 Some((miss, jac))
@@ -542,6 +578,45 @@ impl<'a> Tracker<'a> {
                 self.failure = Some(e);
                 None
             }
+        }
+    }
+
+    /// How many chord steps from `x` (miss `miss`, measured by the last residual flight)
+    /// with the last Jacobian are predicted to land within half the landing tolerance (1
+    /// or at most [`MAX_COLD_CHORD_STEPS`]; `None`: more): those steps' residual flights
+    /// then replace the variational flight at `x` and the residual flight after it (a
+    /// variational flight integrates 24 components, after a pre-pass of the 6 to find the
+    /// kinks; on the benchmark's sidespin returns two chord flights cost fewer instructions
+    /// than one variational and one residual flight: docs/PERFORMANCE.md).
+    ///
+    /// The prediction: a Newton step from a miss `m` leaves `≈ C |m|²` (`NEWTON_CURVATURE`);
+    /// a Jacobian from `x_J` differs from the one at `x` by a relative `r ≈ 2 C |J (x − x_J)|`
+    /// (the same second derivative), plus its own integration error (its flight's rtol);
+    /// so a chord step leaves `≈ r |m| + C |m|²`; and the miss itself is known only to the
+    /// accuracy of its flight (`COARSE_ACCURACY` for a coarse one, else `FINE_ACCURACY`),
+    /// an error the step carries into its landing one for one. A second step is counted on
+    /// only if the first is predicted to cut the miss at least tenfold.
+    fn chord_steps(&self, x: &Vector3<f64>, miss: &Vector3<f64>) -> Option<usize> {
+        let (x_j, rtol) = self.jacobian_at?;
+        if self.opts.landing_tolerance > COARSE_TOLERANCES_BELOW || *x == x_j {
+            return None;
+        }
+        let relative = 2.0 * NEWTON_CURVATURE * (self.jacobian * (x - x_j)).norm() + rtol;
+        let step = |m: f64, measured: f64| relative * m + NEWTON_CURVATURE * m * m + measured;
+        let m = miss.norm();
+        let measured = if self.last_coarse {
+            COARSE_ACCURACY
+        } else {
+            FINE_ACCURACY
+        };
+        let goal = 0.5 * self.opts.landing_tolerance;
+        let first = step(m, measured);
+        if first <= goal {
+            Some(1)
+        } else if first <= 0.1 * m && step(first, FINE_ACCURACY) <= goal {
+            Some(MAX_COLD_CHORD_STEPS)
+        } else {
+            None
         }
     }
 
@@ -671,6 +746,33 @@ impl LeastSquaresProblem<f64, U3, U3> for Problem<'_> {
                 return None;
             }
             self.checkpoint.set((self.iterations.get(), best));
+        }
+        if self.jacobian.is_none()
+            && let Some(miss) = self.miss
+            && let Some(steps) = tracker.chord_steps(&self.x, &miss)
+        {
+            // Chord steps with the last Jacobian are predicted to land: their residual
+            // flights instead of a variational flight at x (which is flown only if they
+            // miss; the iteration then goes on from x).
+            let lu = tracker.jacobian.lu();
+            let (mut x, mut m) = (self.x, miss);
+            for _ in 0..steps {
+                let Some(dx) = lu.solve(&m) else { break };
+                tracker.stats.chord_steps.0 += 1;
+                x -= dx;
+                let Some(end) = tracker.residual(&x) else {
+                    break;
+                };
+                if tracker.converged() {
+                    tracker.stats.chord_steps.1 += 1;
+                    return None;
+                }
+                let next = end.position - tracker.req.target;
+                if next.norm() > 0.1 * m.norm() {
+                    break;
+                }
+                m = next;
+            }
         }
         self.iterations.set(self.iterations.get() + 1);
         match self.jacobian {

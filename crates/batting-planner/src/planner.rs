@@ -27,6 +27,27 @@ use crate::{Error, arm, impact};
 /// workspace selection, its whole search, whose backward solutions and trajectories are not
 /// counted again in the other stages).
 pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
+    HYBRID_PATH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut slot) => plan_in(req, &mut slot),
+        // Only a re-entrant call could find it in use.
+        Err(_) => plan_in(req, &mut None),
+    })
+}
+
+std::thread_local! {
+    /// The storage of the incoming ball's hybrid path of [`plan`]: one per thread, made when
+    /// the thread first needs one and rebuilt in place after ([`HybridPath::rebuild`], the
+    /// same path bit for bit). A path made per plan initialised and moved its 128 kB of
+    /// segments, about 12 µs of a plan whose ball bounces before the impact (the
+    /// `hybrid_path_serve_1_5_s` rows of docs/PERFORMANCE.md). A path holds nothing between
+    /// plans, so sharing one changes no result; its parts are `Copy` (no destructor), so its
+    /// use allocates nothing.
+    static HYBRID_PATH: core::cell::RefCell<Option<HybridPath>> =
+        const { core::cell::RefCell::new(None) };
+}
+
+/// [`plan`] with `slot` as the storage of the hybrid path (filled if empty).
+fn plan_in(req: &PlanRequest, slot: &mut Option<HybridPath>) -> Result<Plan, Error> {
     let t_start = Instant::now();
     let p = &req.params;
     let opts = FlightOptions::planning();
@@ -60,15 +81,22 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         }
         _ => None,
     };
-    let path = match free_flight {
+    let path: Option<&HybridPath> = match free_flight {
         Some(_) => None,
-        None => Some(HybridPath::new(
-            &p.ball,
-            ball_start.0,
-            &ball_start.1,
-            horizon,
-            &opts,
-        )?),
+        None => {
+            if let Some(path) = slot.as_mut() {
+                path.rebuild(&p.ball, ball_start.0, &ball_start.1, horizon, &opts)?;
+            } else {
+                *slot = Some(HybridPath::new(
+                    &p.ball,
+                    ball_start.0,
+                    &ball_start.1,
+                    horizon,
+                    &opts,
+                )?);
+            }
+            slot.as_ref()
+        }
     };
     // The last impact configuration found (the workspace search's), the final IK's guess.
     let mut arm_guess: Option<arm::JointVec> = None;
@@ -195,8 +223,13 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         ball_spin_after: paddle.spin_after,
     };
 
-    // The plan checks itself: its predicted return, and no contact before the impact.
-    let early_contact_clearance = if let (true, Some(path)) = (on_path, &path) {
+    // The plan checks itself: its predicted return, and no contact before the impact. A
+    // hybrid path built for a ball that then did not bounce before t_i (one that crosses
+    // the net plane, or comes down beside the table) is the ball's flight at the same
+    // planning tolerances over the whole arc: the check reads it rather than flying the
+    // ball again.
+    let covers_arc = |path: &&HybridPath| on_path || path.t_end() >= motion.arc_end();
+    let early_contact_clearance = if let Some(path) = path.filter(covers_arc) {
         crate::contact::early_contact_clearance_on_path(p, path, &motion)?
     } else {
         crate::contact::early_contact_clearance(p, &ball_start, &motion)?
