@@ -168,13 +168,13 @@ fn main() {
                             impact_position: i.ball_position,
                             velocity_before: i.ball_velocity_before,
                             spin_before: i.ball_spin_before,
-                            spin_after_y: r.spin_after_yz.0,
-                            spin_after_z: r.spin_after_yz.1,
-                            target: r.target,
-                            flight_time: r.flight_time,
+                            spin_after_y: r.spin_after().y,
+                            spin_after_z: r.spin_after().z,
+                            target: r.target(),
+                            flight_time: r.flight_time(),
                         };
                         if let Ok(b) = aero_solve::backward(
-                            &r.params.ball,
+                            &r.params().ball,
                             &breq,
                             &aero_solve::BackwardOptions::default(),
                         ) {
