@@ -232,3 +232,197 @@ pub fn joint_plan(arm: &Arm, solution: &ImpactSolution) -> Result<JointPlan, Err
         table_clearance: clearance,
     })
 }
+
+/// How the arm-aware workspace selection solves the impact IK along its candidate times
+/// (every candidate first tries the neighbouring solution: the feasible candidate nearest
+/// in time, from the candidate before it or the best so far).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ArmSearch {
+    /// Continuation (default): where the neighbour's warm start fails, the multi-start
+    /// search runs unless an earlier multi-start proves the candidate out of reach. The
+    /// distance from a target to the arm's reachable set is 1-Lipschitz in the target, so a
+    /// target `p` at most half the last search's closest distance `d` from that search's
+    /// target `p_m` is at least `d − |p − p_m| ≥ d / 2` out of reach and is not searched
+    /// again. (The reachable set is that of the pose with the target normal; between
+    /// neighbouring candidates the normal turns by hundredths of a radian, which the
+    /// factor 1/2 covers.) Near the reachable set (`d` below twice the target's motion
+    /// between candidates) every candidate is searched.
+    #[default]
+    Continuation,
+    /// The full multi-start search at every candidate the warm start misses (the first
+    /// implementation; kept to compare against).
+    MultiStartOnEveryMiss,
+}
+
+/// How far a failed candidate is from being strikable, for ranking the misses: first the
+/// kind — a limit exceeded (the pose and velocity are reached) before a singular velocity
+/// before a pose out of reach —, then the size — a limit's excess relative to the limit
+/// (the joint's range for a position, its limit for a velocity or an acceleration), the
+/// velocity residual relative to the target speed, the distance in m.
+pub fn miss_rank(robot: &Robot, error: &ArmError, speed: f64) -> (u8, f64) {
+    let joint = |name: &arm_kinematics::Name| {
+        robot
+            .chain()
+            .joints()
+            .iter()
+            .position(|j| j.name() == *name)
+    };
+    match error {
+        ArmError::JointLimit { joint: n, excess } => {
+            let scale = joint(n).map_or(1.0, |i| {
+                let j = &robot.chain().joints()[i];
+                j.upper() - j.lower()
+            });
+            (0, excess / scale)
+        }
+        ArmError::VelocityLimit { joint: n, excess } => {
+            let scale = joint(n).map_or(1.0, |i| robot.chain().joints()[i].velocity_limit());
+            (0, excess / scale)
+        }
+        ArmError::AccelerationLimit { joint: n, excess } => {
+            let scale = joint(n).map_or(1.0, |i| robot.acceleration_limits()[i]);
+            (0, excess / scale)
+        }
+        ArmError::Singular {
+            velocity_residual, ..
+        } => (1, velocity_residual / speed.max(1e-9)),
+        ArmError::Unreachable { distance, .. } => (2, *distance),
+        _ => (3, f64::INFINITY),
+    }
+}
+
+/// What the candidate search did (for the benchmark and the tests).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SearchCounts {
+    /// Candidates solved from a neighbour alone.
+    pub warm: usize,
+    /// Candidates that ran the multi-start search.
+    pub multi_start: usize,
+    /// Candidates proved out of reach by an earlier search's distance.
+    pub bounded: usize,
+}
+
+/// The impact IK along the workspace selection's candidate times ([`ArmSearch`]): the
+/// warm starts, the multi-start bound and the closest miss. Allocates nothing.
+pub(crate) struct CandidateSearch<'a> {
+    arm: &'a Arm,
+    mode: ArmSearch,
+    /// The last feasible candidate: time, configuration.
+    last_ok: Option<(f64, JointVec)>,
+    /// The feasible candidate of least cost: time, cost, configuration.
+    best: Option<(f64, f64, JointVec)>,
+    /// The last multi-start that found the target out of reach: its target and distance
+    /// and normal angle.
+    out_of_reach: Option<(Vector3<f64>, f64, f64)>,
+    /// The closest miss among the searched candidates: rank, time, error.
+    closest: Option<((u8, f64), f64, ArmError)>,
+    pub(crate) counts: SearchCounts,
+}
+
+impl<'a> CandidateSearch<'a> {
+    pub(crate) fn new(arm: &'a Arm, mode: ArmSearch) -> Self {
+        Self {
+            arm,
+            mode,
+            last_ok: None,
+            best: None,
+            out_of_reach: None,
+            closest: None,
+            counts: SearchCounts::default(),
+        }
+    }
+
+    /// The configuration of the chosen candidate (the best), the final IK's warm start.
+    pub(crate) fn best_configuration(&self) -> Option<JointVec> {
+        self.best.map(|b| b.2)
+    }
+
+    /// The closest miss: its time and why (`None` if no candidate was searched).
+    pub(crate) fn closest_miss(&self) -> Option<(f64, ArmError)> {
+        self.closest.map(|c| (c.1, c.2))
+    }
+
+    /// The stroke cost of the impact at `t_i` with the paddle state `(position,
+    /// orientation's normal, velocity)`, or why the arm cannot strike there.
+    pub(crate) fn eval(
+        &mut self,
+        position: &Vector3<f64>,
+        orientation: &Rotation3<f64>,
+        velocity: &Vector3<f64>,
+        t_i: f64,
+    ) -> Result<f64, ArmError> {
+        let target = ImpactTarget {
+            position: *position,
+            normal: orientation * Vector3::z(),
+            velocity: *velocity,
+        };
+        let opts = IkOptions::default();
+        let robot = self.arm.robot();
+        // The neighbour: the feasible candidate nearest in time.
+        let guess = match (self.last_ok, self.best) {
+            (Some((tl, ql)), Some((tb, _, qb))) => Some(if (tl - t_i).abs() <= (tb - t_i).abs() {
+                ql
+            } else {
+                qb
+            }),
+            (Some((_, q)), None) | (None, Some((_, _, q))) => Some(q),
+            (None, None) => None,
+        };
+        let warm = guess.and_then(|g| {
+            robot
+                .impact_near(&target, t_i, &g, &opts)
+                .ok()
+                .filter(|s| s.stroke.is_some())
+        });
+        let result = match warm {
+            Some(s) => {
+                self.counts.warm += 1;
+                Ok(s)
+            }
+            None => {
+                if self.mode == ArmSearch::Continuation
+                    && let Some((p_m, d, angle)) = self.out_of_reach
+                {
+                    let moved = (position - p_m).norm();
+                    if moved < 0.5 * d {
+                        self.counts.bounded += 1;
+                        return Err(ArmError::Unreachable {
+                            distance: d - moved,
+                            normal_angle: angle,
+                        });
+                    }
+                }
+                self.counts.multi_start += 1;
+                let r = robot.impact(&target, t_i, guess.as_ref(), &opts);
+                self.out_of_reach = match r {
+                    Err(ArmError::Unreachable {
+                        distance,
+                        normal_angle,
+                    }) => Some((*position, distance, normal_angle)),
+                    _ => None,
+                };
+                r
+            }
+        };
+        match result {
+            Ok(s) => {
+                self.out_of_reach = None;
+                self.last_ok = Some((t_i, s.state.q));
+                if self.best.is_none_or(|b| s.cost < b.1) {
+                    self.best = Some((t_i, s.cost, s.state.q));
+                }
+                Ok(s.cost)
+            }
+            Err(e) => {
+                let rank = miss_rank(robot, &e, velocity.norm());
+                if self
+                    .closest
+                    .is_none_or(|c| rank.0 < c.0.0 || (rank.0 == c.0.0 && rank.1 < c.0.1))
+                {
+                    self.closest = Some((rank, t_i, e));
+                }
+                Err(e)
+            }
+        }
+    }
+}

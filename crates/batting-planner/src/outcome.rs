@@ -75,11 +75,13 @@ pub enum UnreturnableReason {
         earliest: f64,
     },
     /// With an arm: at no candidate impact time in the workspace can the arm strike the
-    /// ball within its reach and its joint limits. `reason` is the first candidate's (out
-    /// of reach with the closest distance, singular with the manipulability, or the joint
-    /// and the excess of its position, velocity or acceleration limit).
+    /// ball within its reach and its joint limits. `reason` is the closest candidate's
+    /// ([`crate::arm::miss_rank`]: a limit exceeded before a singular velocity before a pose
+    /// out of reach, then the smallest relative excess or distance) — the joint and the
+    /// excess of its position, velocity or acceleration limit, singular with the
+    /// manipulability, or out of reach with the closest distance.
     ArmCannotStrike {
-        /// The first candidate impact time, s.
+        /// The closest candidate impact time, s.
         time: f64,
         /// Why the arm cannot strike there.
         reason: arm_kinematics::ArmError,
@@ -170,7 +172,7 @@ impl fmt::Display for UnreturnableReason {
             ),
             Self::ArmCannotStrike { time, reason } => write!(
                 f,
-                "the arm cannot strike it at any time in the workspace (first candidate \
+                "the arm cannot strike it at any time in the workspace (closest candidate \
                  t = {time:.4} s: {reason})"
             ),
         }

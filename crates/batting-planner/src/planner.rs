@@ -27,6 +27,13 @@ use crate::{Error, arm, impact};
 /// workspace selection, its whole search, whose backward solutions and trajectories are not
 /// counted again in the other stages).
 pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
+    plan_with_arm_search(req, arm::ArmSearch::default())
+}
+
+/// [`plan`] with the arm-aware workspace selection's IK search along the candidate times
+/// chosen ([`arm::ArmSearch`]; [`plan`] takes the default, continuation). Without an arm,
+/// or outside the workspace selection, the same as [`plan`].
+pub fn plan_with_arm_search(req: &PlanRequest, search: arm::ArmSearch) -> Result<Plan, Error> {
     let t_start = Instant::now();
     let p = &req.params;
     let opts = FlightOptions::planning();
@@ -97,33 +104,29 @@ pub fn plan(req: &PlanRequest) -> Result<Plan, Error> {
         }
         (None, Some(path), ImpactSelection::Workspace(ws)) => {
             // With an arm the objective is the joint-space stroke cost, and a time the arm
-            // cannot strike at is inadmissible; the IK is warm-started along the candidates.
-            let mut first_arm_error: Option<(f64, arm::ArmError)> = None;
+            // cannot strike at is inadmissible; the IK is warm-started along the candidates
+            // (`arm::ArmSearch`). If the arm can strike at none, the reason is the closest
+            // miss's (`arm::miss_rank`).
+            let mut search = req
+                .robot
+                .as_ref()
+                .map(|robot| arm::CandidateSearch::new(robot, search));
             let choice = impact::select_in_workspace(path, &ws, earliest, |t| {
                 let at = path.eval(t)?;
                 let st = stroke(req, &at, t, SEARCH_LANDING_TOLERANCE)?;
-                let Some(robot) = &req.robot else {
+                let Some(search) = search.as_mut() else {
                     return objective_value(ws.objective, &st);
                 };
-                match arm::solve(
-                    robot,
+                Ok(search.eval(
                     &st.motion.impact_position,
                     &st.paddle.orientation,
                     &st.paddle.velocity,
                     t,
-                    arm_guess.as_ref(),
-                ) {
-                    Ok(sol) => {
-                        arm_guess = Some(sol.state.q);
-                        Ok(sol.cost)
-                    }
-                    Err(e) => {
-                        first_arm_error.get_or_insert((t, e));
-                        Err(e.into())
-                    }
-                }
+                )?)
             });
-            let choice = match (choice, first_arm_error) {
+            let closest = search.as_ref().and_then(|s| s.closest_miss());
+            arm_guess = search.as_ref().and_then(|s| s.best_configuration());
+            let choice = match (choice, closest) {
                 (Err(Error::ArmInfeasible(_)), Some((time, reason))) => {
                     return Err(UnreturnableReason::ArmCannotStrike { time, reason }.into());
                 }

@@ -9,8 +9,10 @@
 use std::hint::black_box;
 
 use batting_format::Scenario;
+use batting_planner::arm::ArmSearch;
 use batting_planner::impact::{ImpactSelection, Workspace};
 use batting_planner::plan;
+use batting_planner::planner::plan_with_arm_search;
 use batting_planner::request::{Objective, PlanRequest};
 use batting_sim::batch;
 use batting_sim::batch::{BallOutcome, BatchConfig, Frame};
@@ -73,6 +75,43 @@ fn short_serve() -> PlanRequest {
     cfg.request(&r.state)
 }
 
+/// The 2-axis gantry with a spherical wrist of `examples/arm-gantry-robot.json` (its URDF is
+/// `arm-kinematics`' test gantry).
+fn gantry() -> batting_planner::arm::Arm {
+    let dir = format!("{}/../../examples", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(format!("{dir}/arm-gantry-robot.json")).unwrap();
+    let spec: batting_format::robot::RobotSpec = serde_json::from_str(&text).unwrap();
+    spec.load(std::path::Path::new(&dir)).unwrap()
+}
+
+/// The workspace selection (cost) on the gantry.
+fn arm_config() -> BatchConfig {
+    let arm = gantry();
+    let mut cfg = BatchConfig::new(workspace(Objective::Cost));
+    cfg.paddle = arm.paddle_start().unwrap().into();
+    cfg.robot = Some(arm);
+    cfg
+}
+
+/// The first serve the gantry returns in the workspace mode, and the first it cannot strike
+/// (`arm_*` reason), among the first 60 records.
+fn arm_serves() -> (PlanRequest, PlanRequest) {
+    let cfg = arm_config();
+    let recs = serves();
+    let mut returned = None;
+    let mut refused = None;
+    for r in recs.iter().take(60) {
+        let res = batch::run_ball(&cfg, r);
+        if res.outcome == BallOutcome::Returned && returned.is_none() {
+            returned = Some(cfg.request(&r.state));
+        }
+        if res.reason_code.is_some_and(|c| c.starts_with("arm_")) && refused.is_none() {
+            refused = Some(cfg.request(&r.state));
+        }
+    }
+    (returned.unwrap(), refused.unwrap())
+}
+
 fn main() {
     let recs = serves();
     let i = serve_index();
@@ -123,6 +162,38 @@ fn workspace_cost_serve(b: Bencher) {
 fn workspace_peak_speed_serve(b: Bencher) {
     let req = request(workspace(Objective::PeakSpeed));
     b.bench(|| plan(black_box(&req)).unwrap());
+}
+
+/// A serve in the workspace box on the 2-axis gantry + spherical wrist: the joint-space
+/// stroke cost minimised over the times the arm can strike (impact IK at every candidate).
+#[divan::bench]
+fn workspace_arm_serve(b: Bencher) {
+    let req = arm_serves().0;
+    b.bench(|| plan(black_box(&req)).unwrap());
+}
+
+/// A serve the gantry cannot strike at any time in the box (the verdict with its reason).
+#[divan::bench]
+fn workspace_arm_unstrikable_serve(b: Bencher) {
+    let req = arm_serves().1;
+    b.bench(|| plan(black_box(&req)).unwrap_err());
+}
+
+/// `workspace_arm_serve` with the multi-start search at every candidate the warm start
+/// misses (`ArmSearch::MultiStartOnEveryMiss`, the first implementation).
+#[divan::bench]
+fn workspace_arm_serve_multi_start_on_every_miss(b: Bencher) {
+    let req = arm_serves().0;
+    b.bench(|| plan_with_arm_search(black_box(&req), ArmSearch::MultiStartOnEveryMiss).unwrap());
+}
+
+/// `workspace_arm_unstrikable_serve` with `ArmSearch::MultiStartOnEveryMiss`.
+#[divan::bench]
+fn workspace_arm_unstrikable_serve_multi_start_on_every_miss(b: Bencher) {
+    let req = arm_serves().1;
+    b.bench(|| {
+        plan_with_arm_search(black_box(&req), ArmSearch::MultiStartOnEveryMiss).unwrap_err()
+    });
 }
 
 /// A short serve rejected in the plane mode (the prediction, then the selection's verdict).
