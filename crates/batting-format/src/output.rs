@@ -60,6 +60,11 @@ pub struct PlanOutput {
     /// plan it replaces.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joints: Option<JointsOut>,
+    /// With a robot: the SE(3) paddle plan (`trajectory`) tracked by differential IK from
+    /// the arm's start to the impact at the command rate — the alternative to `joints`,
+    /// reported for comparison (its limit margins say whether the arm could execute it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_tracking: Option<JointTrackingOut>,
     /// The incoming ball's estimate from its track, for a scenario whose spin is
     /// `"estimate"` (absent otherwise).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -214,6 +219,122 @@ impl JointsOut {
             table_clearance: j.table_clearance.map(|(h, t)| [h, t]),
             names,
         }
+    }
+}
+
+/// The SE(3) paddle plan tracked on the arm by differential IK (damped least squares on the
+/// paddle centre and normal, λ = 1e-3; feedback gains 50/s; null-space motion towards the
+/// rest posture and away from the limits), from t = 0 to the last tick at or before t_i.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct JointTrackingOut {
+    /// The tracker's rate (the command rate), Hz.
+    pub rate_hz: f64,
+    /// Tick times, s.
+    pub t: Vec<f64>,
+    /// Joint positions reached at `t` (chain order, as `joints.names`), rad or m.
+    pub q: Vec<Vec<f64>>,
+    /// Joint velocities commanded at `t`, rad/s or m/s.
+    pub qd: Vec<Vec<f64>>,
+    /// |p(q) − p_plan| of the paddle centre at `t`, m.
+    pub position_error: Vec<f64>,
+    /// Angle between the arm's paddle normal and the plan's at `t`, rad.
+    pub orientation_error: Vec<f64>,
+    /// |J_v q̇ − ṗ_plan| of the paddle centre at `t`, m/s.
+    pub velocity_error: Vec<f64>,
+    /// The largest of each error over the ticks.
+    pub max_error: TrackingErrorOut,
+    /// The errors at the last tick (at the impact, to within one tick).
+    pub impact_error: TrackingErrorOut,
+    /// The smallest distance to each kind of joint limit over the ticks (negative: the
+    /// tracked motion exceeds that limit; acceleration from successive commanded
+    /// velocities).
+    pub limit_margins: MarginsOut,
+}
+
+/// Tracking errors of the paddle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TrackingErrorOut {
+    /// Centre position, m.
+    pub position: f64,
+    /// Normal angle, rad.
+    pub orientation: f64,
+    /// Centre velocity, m/s.
+    pub velocity: f64,
+}
+
+impl JointTrackingOut {
+    /// Tracks `motion` (the plan's SE(3) trajectory) on the joint plan's arm at `rate_hz`
+    /// (1 Hz to 100 kHz, the tracker's range).
+    pub fn new(
+        j: &batting_planner::arm::JointPlan,
+        motion: &batting_planner::stroke::PaddleMotion,
+        rate_hz: f64,
+    ) -> Result<Self, Error> {
+        let opts = arm_kinematics::TrackOptions {
+            rate: rate_hz,
+            ..Default::default()
+        };
+        let mut out = Self {
+            rate_hz,
+            t: Vec::new(),
+            q: Vec::new(),
+            qd: Vec::new(),
+            position_error: Vec::new(),
+            orientation_error: Vec::new(),
+            velocity_error: Vec::new(),
+            max_error: TrackingErrorOut {
+                position: 0.0,
+                orientation: 0.0,
+                velocity: 0.0,
+            },
+            impact_error: TrackingErrorOut {
+                position: 0.0,
+                orientation: 0.0,
+                velocity: 0.0,
+            },
+            limit_margins: MarginsOut {
+                position: MarginOut {
+                    margin: None,
+                    joint: String::new(),
+                },
+                velocity: MarginOut {
+                    margin: None,
+                    joint: String::new(),
+                },
+                acceleration: MarginOut {
+                    margin: None,
+                    joint: String::new(),
+                },
+            },
+        };
+        let rep = batting_planner::arm::track_plan(&j.arm, motion, &opts, |s| {
+            out.t.push(s.t);
+            out.q.push(s.q.as_slice().to_vec());
+            out.qd.push(s.qd.as_slice().to_vec());
+            out.position_error.push(s.position_error);
+            out.orientation_error.push(s.normal_error);
+            out.velocity_error.push(s.velocity_error);
+            let m = &mut out.max_error;
+            m.position = m.position.max(s.position_error);
+            m.orientation = m.orientation.max(s.normal_error);
+            m.velocity = m.velocity.max(s.velocity_error);
+            out.impact_error = TrackingErrorOut {
+                position: s.position_error,
+                orientation: s.normal_error,
+                velocity: s.velocity_error,
+            };
+        })?;
+        let names: Vec<String> = j.joint_names().map(|n| n.as_str().to_string()).collect();
+        let margin = |m: &arm_kinematics::Margin| MarginOut {
+            margin: m.margin.is_finite().then_some(m.margin),
+            joint: names.get(m.joint).cloned().unwrap_or_default(),
+        };
+        out.limit_margins = MarginsOut {
+            position: margin(&rep.margins.position),
+            velocity: margin(&rep.margins.velocity),
+            acceleration: margin(&rep.margins.acceleration),
+        };
+        Ok(out)
     }
 }
 
@@ -549,6 +670,14 @@ impl PlanOutput {
                 .joints
                 .as_ref()
                 .map(|j| JointsOut::new(j, opts.command_rate_hz)),
+            joint_tracking: match &plan.joints {
+                Some(j) => Some(JointTrackingOut::new(
+                    j,
+                    &plan.motion,
+                    opts.command_rate_hz.min(1e5),
+                )?),
+                None => None,
+            },
             ball_estimate: plan.ball_estimate.as_ref().map(|e| BallEstimateOut {
                 time: e.time,
                 spin: e.spin.into(),

@@ -426,3 +426,96 @@ impl<'a> CandidateSearch<'a> {
         }
     }
 }
+
+/// One command tick of the SE(3) plan's tracking ([`track_plan`]): the joint state reached
+/// and commanded, and the arm's paddle against the plan's there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackSample {
+    /// Time, s.
+    pub t: f64,
+    /// Joint positions reached (rad or m).
+    pub q: JointVec,
+    /// Joint velocities commanded (rad/s or m/s).
+    pub qd: JointVec,
+    /// |p(q) − p_plan(t)|, m.
+    pub position_error: f64,
+    /// Angle between the arm's paddle normal and the plan's, rad.
+    pub normal_error: f64,
+    /// |J_v(q) q̇ − ṗ_plan(t)| of the paddle centre, m/s.
+    pub velocity_error: f64,
+}
+
+/// Tracks the plan's SE(3) paddle trajectory (`motion`: the optimal arc and the
+/// constant-velocity hold) from t = 0 to the impact `motion.impact_time` by differential IK
+/// on the arm ([`Robot::track`]: damped least squares on the centre and the normal,
+/// null-space motion towards the rest posture and away from the limits) from the arm's
+/// start posture, calling `on_sample` at every command tick (the last at or before t_i).
+/// The report's margins say whether the tracked motion is within the joint limits (they
+/// are not enforced). The alternative to the joint-space plan ([`JointPlan`]); allocates
+/// nothing.
+pub fn track_plan(
+    arm: &Arm,
+    motion: &crate::stroke::PaddleMotion,
+    opts: &arm_kinematics::TrackOptions,
+    mut on_sample: impl FnMut(&TrackSample),
+) -> Result<arm_kinematics::TrackReport, Error> {
+    let robot = arm.robot();
+    let chain = robot.chain();
+    // The plan's paddle frame: the arm's paddle frame is the tip frame turned onto the
+    // mount's normal (`paddle_orientation`), whose z is the normal; the tracker steers the
+    // normal and leaves the roll about it free, as the rebound does.
+    let mut motion_error: Option<Error> = None;
+    let nan = arm_kinematics::PaddleReference {
+        position: Vector3::repeat(f64::NAN),
+        velocity: Vector3::zeros(),
+        orientation: Rotation3::identity(),
+        angular_velocity: Vector3::zeros(),
+    };
+    let mut sample_error: Option<ArmError> = None;
+    let report = robot.track(
+        0.0,
+        motion.impact_time,
+        |t| match motion.eval(t) {
+            Ok(p) => arm_kinematics::PaddleReference {
+                position: p.position,
+                velocity: p.velocity,
+                orientation: p.orientation,
+                angular_velocity: p.angular_velocity,
+            },
+            Err(e) => {
+                motion_error.get_or_insert(e);
+                nan
+            }
+        },
+        opts,
+        |t, q, qd| {
+            let (Ok(reference), Ok(pose), Ok((v, _))) = (
+                motion.eval(t),
+                chain.fk(q.as_slice()),
+                chain.paddle_twist(q.as_slice(), qd.as_slice()),
+            ) else {
+                sample_error.get_or_insert(ArmError::BadInput {
+                    field: "tracking",
+                    what: "forward kinematics failed at a tick",
+                    value: t,
+                });
+                return;
+            };
+            on_sample(&TrackSample {
+                t,
+                q: *q,
+                qd: *qd,
+                position_error: (pose.paddle_position - reference.position).norm(),
+                normal_error: pose.paddle_normal.angle(&reference.normal()),
+                velocity_error: (v - reference.velocity).norm(),
+            });
+        },
+    );
+    if let Some(e) = motion_error {
+        return Err(e);
+    }
+    if let Some(e) = sample_error {
+        return Err(e.into());
+    }
+    Ok(report?)
+}

@@ -162,3 +162,62 @@ fn a_start_outside_the_limits_is_bad_input() {
     );
     assert!(msg.contains("rail_z") && msg.contains("1.2"), "{msg}");
 }
+
+/// Tracking the SE(3) plan by differential IK at 1 kHz from the arm's start: every tick
+/// until the impact, the arm's paddle within the lag of explicit Euler with feedback.
+#[test]
+fn tracking_the_se3_plan_follows_it_to_the_impact() {
+    let req = request(&gantry_scenario()).unwrap();
+    let p = plan(&req).unwrap();
+    let j = p.joints.as_ref().unwrap();
+    let opts = arm_kinematics::TrackOptions::default();
+    let mut samples = Vec::new();
+    let rep =
+        batting_planner::arm::track_plan(&j.arm, &p.motion, &opts, |s| samples.push(*s)).unwrap();
+    let t_i = p.impact.time;
+    assert_eq!(rep.ticks, samples.len());
+    assert_eq!(samples.len(), (t_i * opts.rate).floor() as usize + 1);
+    assert_eq!(samples[0].t, 0.0);
+    assert!(samples.last().unwrap().t <= t_i && samples.last().unwrap().t > t_i - 1e-3);
+    // The plan starts at the arm's paddle: no error at t = 0.
+    assert!(
+        samples[0].position_error < 1e-12,
+        "{}",
+        samples[0].position_error
+    );
+    // Explicit Euler with velocity feed-forward and feedback gain k lags by ≈ |p̈| dt / (2k)
+    // (the step's ½|p̈|dt² against the k dt decay per tick); five times that, with the plan's
+    // own peak |p̈| (sampled at 1 ms), bounds the position error. The commanded velocity
+    // adds k e to the reference's: the velocity error is at most k × that bound + |p̈| dt.
+    let dt = 1.0 / opts.rate;
+    let mut peak_acc: f64 = 0.0;
+    let mut peak_alpha: f64 = 0.0;
+    let mut peak_omega: f64 = 0.0;
+    for s in &samples {
+        let m = p.motion.eval(s.t).unwrap();
+        peak_acc = peak_acc.max(m.acceleration.norm());
+        peak_alpha = peak_alpha.max(m.angular_acceleration.norm());
+        peak_omega = peak_omega.max(m.angular_velocity.norm());
+    }
+    let e_pos = 5.0 * peak_acc * dt / (2.0 * opts.position_gain);
+    let e_ang = 5.0 * (peak_alpha + peak_omega * peak_omega) * dt / (2.0 * opts.normal_gain);
+    let e_vel = opts.position_gain * e_pos + peak_acc * dt;
+    let max = |f: fn(&batting_planner::arm::TrackSample) -> f64| {
+        samples.iter().map(f).fold(0.0, f64::max)
+    };
+    let (ep, en, ev) = (
+        max(|s| s.position_error),
+        max(|s| s.normal_error),
+        max(|s| s.velocity_error),
+    );
+    eprintln!(
+        "tracking: position {ep:.3e} m (bound {e_pos:.3e}), normal {en:.3e} rad (bound \
+         {e_ang:.3e}), velocity {ev:.3e} m/s (bound {e_vel:.3e}); margins {:?}",
+        rep.margins
+    );
+    assert!(ep <= e_pos, "{ep} > {e_pos}");
+    assert!(en <= e_ang, "{en} > {e_ang}");
+    assert!(ev <= e_vel, "{ev} > {e_vel}");
+    // The report's maxima are the samples' (the same errors, computed by the tracker).
+    assert!((rep.max_position_error - ep).abs() <= 1e-12);
+}
