@@ -176,7 +176,8 @@ fn the_closed_loop_on_the_arm_lands_on_the_target() {
 
 /// `batch --robot FILE`: the workspace selection with the arm returns the serve (chosen on
 /// the joint-space cost among the times the arm can strike at, simulated through forward
-/// kinematics), and a ball the arm cannot strike is unreturnable with a typed arm reason.
+/// kinematics), and a ball the arm cannot strike is unreturnable with a typed arm reason (its
+/// closest miss's).
 #[test]
 fn batch_with_a_robot_selects_the_impact_the_arm_can_strike() {
     let balls = r#"[
@@ -206,8 +207,12 @@ fn batch_with_a_robot_selects_the_impact_the_arm_can_strike() {
     assert!(l[0]["landing_error_m"].as_f64().unwrap() < 1e-6);
     assert_eq!(l[1]["outcome"], "unreturnable", "{}", r.stdout);
     let why = l[1]["reason"].as_str().unwrap();
+    // The closest miss: the pose is reached beyond the gantry's y rail (a limit exceeded
+    // ranks before a pose out of reach).
     assert!(
-        why.contains("the arm cannot strike it") && why.contains("unreachable"),
+        why.contains("the arm cannot strike it")
+            && why.contains("closest candidate")
+            && why.contains("joint rail_y: position limit exceeded by"),
         "{why}"
     );
     // A malformed robot file is bad input naming it.

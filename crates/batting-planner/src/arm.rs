@@ -519,3 +519,59 @@ pub fn track_plan(
     }
     Ok(report?)
 }
+
+/// The sampling step of the paddle-limit check along the joint plan, s: the arm's paddle
+/// speed, acceleration and angular speed are functions of the joint cubics through forward
+/// kinematics, with no closed-form extremum; a sampled maximum of a smooth f misses the true
+/// one by at most |f''| h² / 8 (1.25e-7 |f''| at 1 ms).
+pub const LIMIT_CHECK_STEP: f64 = 1e-3;
+
+/// Checks the arm's paddle (forward kinematics of the joint plan, [`JointPlan::paddle_at`])
+/// against `limits` from t = 0 to `t_end` (the impact plus the constant-velocity time δ, as
+/// for the free paddle), sampled every [`LIMIT_CHECK_STEP`] (and at `t_end`): the first limit
+/// exceeded (speed, acceleration, angular speed in that order) is [`Error::Infeasible`] with
+/// its sampled peak and when.
+pub fn check_paddle_limits(
+    plan: &JointPlan,
+    t_end: f64,
+    limits: &crate::impact::PaddleLimits,
+) -> Result<(), Error> {
+    use crate::impact::LimitedQuantity;
+    if limits.is_unlimited() {
+        return Ok(());
+    }
+    let count = (t_end / LIMIT_CHECK_STEP).ceil().max(0.0) as usize;
+    // (peak, time) of speed, acceleration, angular speed.
+    let mut peaks = [(0.0_f64, 0.0_f64); 3];
+    for k in 0..=count {
+        let t = (k as f64 * LIMIT_CHECK_STEP).min(t_end);
+        let p = plan.paddle_at(t)?;
+        for (peak, v) in peaks.iter_mut().zip([
+            p.velocity.norm(),
+            p.acceleration.norm(),
+            p.angular_velocity.norm(),
+        ]) {
+            if v > peak.0 {
+                *peak = (v, t);
+            }
+        }
+    }
+    for ((quantity, limit), (peak, time)) in [
+        (LimitedQuantity::Speed, limits.max_speed),
+        (LimitedQuantity::Acceleration, limits.max_acceleration),
+        (LimitedQuantity::AngularSpeed, limits.max_angular_speed),
+    ]
+    .into_iter()
+    .zip(peaks)
+    {
+        if peak > limit {
+            return Err(Error::Infeasible {
+                quantity,
+                peak,
+                limit,
+                time,
+            });
+        }
+    }
+    Ok(())
+}

@@ -212,6 +212,11 @@ pub fn plan_with_arm_search(req: &PlanRequest, search: arm::ArmSearch) -> Result
         early_contact_clearance,
         flown.as_ref(),
     )?;
+    // On an arm the paddle limits are checked on the arm's paddle (forward kinematics of
+    // the joint plan) over the same span as the free paddle's: to t_i + δ.
+    if let Some(jp) = &joints {
+        arm::check_paddle_limits(jp, t_i + motion.delta, &req.limits)?;
+    }
     let timing = StageTimes {
         forward: forward_us,
         backward: backward_us,

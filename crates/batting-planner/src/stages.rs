@@ -505,7 +505,10 @@ pub(crate) fn check_plan(
             penetration: -early.clearance,
         });
     }
-    impact::check_limits(motion, &req.limits)?;
+    // On an arm the limits apply to the arm's paddle (`arm::check_paddle_limits`).
+    if req.robot.is_none() {
+        impact::check_limits(motion, &req.limits)?;
+    }
     Ok(PlanChecks {
         landing_position,
         landing_time,

@@ -221,3 +221,41 @@ fn tracking_the_se3_plan_follows_it_to_the_impact() {
     // The report's maxima are the samples' (the same errors, computed by the tracker).
     assert!((rep.max_position_error - ep).abs() <= 1e-12);
 }
+
+/// Paddle limits on an arm apply to the arm's paddle (forward kinematics of the joint plan):
+/// a speed limit just below its peak speed up to t_i + δ makes the plan infeasible, one just
+/// above does not, and the reported peak is the arm's paddle's (checked against 0.1 ms
+/// sampling; the 1 ms check may miss the peak by |f''| h² / 8).
+#[test]
+fn paddle_limits_apply_to_the_arms_paddle() {
+    let s = gantry_scenario();
+    let mut req = request(&s).unwrap();
+    let p = plan(&req).unwrap();
+    let j = p.joints.as_ref().unwrap();
+    let t_end = p.impact.time + p.motion.delta;
+    let mut dense: f64 = 0.0;
+    let mut k = 0;
+    while k as f64 * 1e-4 <= t_end {
+        dense = dense.max(j.paddle_at(k as f64 * 1e-4).unwrap().velocity.norm());
+        k += 1;
+    }
+    // The SE(3) paddle's peak speed differs from the arm's: the limit is not checked on it.
+    let se3 = batting_planner::impact::motion_peaks(&p.motion)
+        .unwrap()
+        .speed
+        .value;
+    eprintln!("arm paddle peak speed {dense} m/s, SE(3) plan's {se3} m/s");
+    req.limits.max_speed = dense * (1.0 - 1e-3);
+    match plan(&req) {
+        Err(Error::Infeasible { peak, limit, .. }) => {
+            assert!(
+                (peak - dense).abs() <= 1e-3 * dense,
+                "{peak} against {dense}"
+            );
+            assert_eq!(limit, req.limits.max_speed);
+        }
+        other => panic!("expected infeasible, got {other:?}"),
+    }
+    req.limits.max_speed = dense * (1.0 + 1e-6);
+    plan(&req).unwrap();
+}
