@@ -97,6 +97,58 @@ pub fn plan(p: &PlanOutput) -> String {
         c.early_contact_clearance
             .map_or_else(|| "n/a".to_owned(), |x| format!("{x:.4} m"))
     );
+    if let Some(j) = &p.joints {
+        let list = |x: &[f64]| {
+            let items: Vec<String> = x.iter().map(|a| format!("{a:.4}")).collect();
+            format!("[{}]", items.join(", "))
+        };
+        let m = |m: &batting_format::output::MarginOut| {
+            m.margin.map_or_else(
+                || "unbounded".to_owned(),
+                |x| format!("{x:.4} ({})", m.joint),
+            )
+        };
+        let _ = writeln!(
+            s,
+            "joints      {} ({}), stroke cost {:.4}, follow-through {:.4} s to rest",
+            j.names.len(),
+            j.names.join(", "),
+            j.stroke_cost,
+            j.cubics.follow_duration
+        );
+        let _ = writeln!(
+            s,
+            "            impact q = {}, q̇ = {}",
+            list(&j.impact.q),
+            list(&j.impact.qd)
+        );
+        let _ = writeln!(
+            s,
+            "            limit margins: position {}, velocity {}, acceleration {}",
+            m(&j.margins.position),
+            m(&j.margins.velocity),
+            m(&j.margins.acceleration)
+        );
+    }
+    if let Some(k) = &p.joint_tracking {
+        let lm = &k.limit_margins;
+        let exceeds = [&lm.position, &lm.velocity, &lm.acceleration]
+            .iter()
+            .any(|x| x.margin.is_some_and(|v| v < 0.0));
+        let _ = writeln!(
+            s,
+            "tracking    the SE(3) plan by differential IK at {} Hz: max error {:.3e} m, {:.3e} rad, {:.3e} m/s; {}",
+            k.rate_hz,
+            k.max_error.position,
+            k.max_error.orientation,
+            k.max_error.velocity,
+            if exceeds {
+                "EXCEEDS a joint limit"
+            } else {
+                "within the joint limits"
+            }
+        );
+    }
     if let Some(tm) = &p.timing_us {
         let _ = writeln!(
             s,
