@@ -291,17 +291,6 @@ pub fn miss_rank(robot: &Robot, error: &ArmError, speed: f64) -> (u8, f64) {
     }
 }
 
-/// What the candidate search did (for the benchmark and the tests).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct SearchCounts {
-    /// Candidates solved from a neighbour alone.
-    pub warm: usize,
-    /// Candidates that ran the multi-start search.
-    pub multi_start: usize,
-    /// Candidates proved out of reach by an earlier search's distance.
-    pub bounded: usize,
-}
-
 /// The impact IK along the workspace selection's candidate times ([`ArmSearch`]): the
 /// warm starts, the multi-start bound and the closest miss. Allocates nothing.
 pub(crate) struct CandidateSearch<'a> {
@@ -316,7 +305,6 @@ pub(crate) struct CandidateSearch<'a> {
     out_of_reach: Option<(Vector3<f64>, f64, f64)>,
     /// The closest miss among the searched candidates: rank, time, error.
     closest: Option<((u8, f64), f64, ArmError)>,
-    pub(crate) counts: SearchCounts,
 }
 
 impl<'a> CandidateSearch<'a> {
@@ -328,7 +316,6 @@ impl<'a> CandidateSearch<'a> {
             best: None,
             out_of_reach: None,
             closest: None,
-            counts: SearchCounts::default(),
         }
     }
 
@@ -375,24 +362,19 @@ impl<'a> CandidateSearch<'a> {
                 .filter(|s| s.stroke.is_some())
         });
         let result = match warm {
-            Some(s) => {
-                self.counts.warm += 1;
-                Ok(s)
-            }
+            Some(s) => Ok(s),
             None => {
                 if self.mode == ArmSearch::Continuation
                     && let Some((p_m, d, angle)) = self.out_of_reach
                 {
                     let moved = (position - p_m).norm();
                     if moved < 0.5 * d {
-                        self.counts.bounded += 1;
                         return Err(ArmError::Unreachable {
                             distance: d - moved,
                             normal_angle: angle,
                         });
                     }
                 }
-                self.counts.multi_start += 1;
                 let r = robot.impact(&target, t_i, guess.as_ref(), &opts);
                 self.out_of_reach = match r {
                     Err(ArmError::Unreachable {
