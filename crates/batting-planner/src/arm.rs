@@ -231,3 +231,328 @@ pub fn joint_plan(arm: &Arm, solution: &ImpactSolution) -> Result<JointPlan, Err
         table_clearance: clearance,
     })
 }
+
+/// How the arm-aware workspace selection solves the impact IK along its candidate times
+/// (every candidate first tries the neighbouring solution: the feasible candidate nearest
+/// in time, from the candidate before it or the best so far).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ArmSearch {
+    /// Continuation (default): where the neighbour's warm start fails, the multi-start
+    /// search runs unless an earlier multi-start proves the candidate out of reach. The
+    /// distance from a target to the arm's reachable set is 1-Lipschitz in the target, so a
+    /// target `p` at most half the last search's closest distance `d` from that search's
+    /// target `p_m` is at least `d − |p − p_m| ≥ d / 2` out of reach and is not searched
+    /// again. (The reachable set is that of the pose with the target normal; between
+    /// neighbouring candidates the normal turns by hundredths of a radian, which the
+    /// factor 1/2 covers.) Near the reachable set (`d` below twice the target's motion
+    /// between candidates) every candidate is searched.
+    #[default]
+    Continuation,
+    /// The full multi-start search at every candidate the warm start misses (the first
+    /// implementation; kept to compare against).
+    MultiStartOnEveryMiss,
+}
+
+/// How far a failed candidate is from being strikable, for ranking the misses: first the
+/// kind — a limit exceeded (the pose and velocity are reached) before a singular velocity
+/// before a pose out of reach —, then the size — a limit's excess relative to the limit
+/// (the joint's range for a position, its limit for a velocity or an acceleration), the
+/// velocity residual relative to the target speed, the distance in m.
+pub fn miss_rank(robot: &Robot, error: &ArmError, speed: f64) -> (u8, f64) {
+    let joint = |name: &arm_kinematics::Name| {
+        robot
+            .chain()
+            .joints()
+            .iter()
+            .position(|j| j.name() == *name)
+    };
+    match error {
+        ArmError::JointLimit { joint: n, excess } => {
+            let scale = joint(n).map_or(1.0, |i| {
+                let j = &robot.chain().joints()[i];
+                j.upper() - j.lower()
+            });
+            (0, excess / scale)
+        }
+        ArmError::VelocityLimit { joint: n, excess } => {
+            let scale = joint(n).map_or(1.0, |i| robot.chain().joints()[i].velocity_limit());
+            (0, excess / scale)
+        }
+        ArmError::AccelerationLimit { joint: n, excess } => {
+            let scale = joint(n).map_or(1.0, |i| robot.acceleration_limits()[i]);
+            (0, excess / scale)
+        }
+        ArmError::Singular {
+            velocity_residual, ..
+        } => (1, velocity_residual / speed.max(1e-9)),
+        ArmError::Unreachable { distance, .. } => (2, *distance),
+        _ => (3, f64::INFINITY),
+    }
+}
+
+/// The impact IK along the workspace selection's candidate times ([`ArmSearch`]): the
+/// warm starts, the multi-start bound and the closest miss. Allocates nothing.
+pub(crate) struct CandidateSearch<'a> {
+    arm: &'a Arm,
+    mode: ArmSearch,
+    /// The last feasible candidate: time, configuration.
+    last_ok: Option<(f64, JointVec)>,
+    /// The feasible candidate of least cost: time, cost, configuration.
+    best: Option<(f64, f64, JointVec)>,
+    /// The last multi-start that found the target out of reach: its target and distance
+    /// and normal angle.
+    out_of_reach: Option<(Vector3<f64>, f64, f64)>,
+    /// The closest miss among the searched candidates: rank, time, error.
+    closest: Option<((u8, f64), f64, ArmError)>,
+}
+
+impl<'a> CandidateSearch<'a> {
+    pub(crate) fn new(arm: &'a Arm, mode: ArmSearch) -> Self {
+        Self {
+            arm,
+            mode,
+            last_ok: None,
+            best: None,
+            out_of_reach: None,
+            closest: None,
+        }
+    }
+
+    /// The configuration of the chosen candidate (the best), the final IK's warm start.
+    pub(crate) fn best_configuration(&self) -> Option<JointVec> {
+        self.best.map(|b| b.2)
+    }
+
+    /// The closest miss: its time and why (`None` if no candidate was searched).
+    pub(crate) fn closest_miss(&self) -> Option<(f64, ArmError)> {
+        self.closest.map(|c| (c.1, c.2))
+    }
+
+    /// The stroke cost of the impact at `t_i` with the paddle state `(position,
+    /// orientation's normal, velocity)`, or why the arm cannot strike there.
+    pub(crate) fn eval(
+        &mut self,
+        position: &Vector3<f64>,
+        orientation: &Rotation3<f64>,
+        velocity: &Vector3<f64>,
+        t_i: f64,
+    ) -> Result<f64, ArmError> {
+        let target = ImpactTarget {
+            position: *position,
+            normal: orientation * Vector3::z(),
+            velocity: *velocity,
+        };
+        let opts = IkOptions::default();
+        let robot = self.arm.robot();
+        // The neighbour: the feasible candidate nearest in time.
+        let guess = match (self.last_ok, self.best) {
+            (Some((tl, ql)), Some((tb, _, qb))) => Some(if (tl - t_i).abs() <= (tb - t_i).abs() {
+                ql
+            } else {
+                qb
+            }),
+            (Some((_, q)), None) | (None, Some((_, _, q))) => Some(q),
+            (None, None) => None,
+        };
+        let warm = guess.and_then(|g| {
+            robot
+                .impact_near(&target, t_i, &g, &opts)
+                .ok()
+                .filter(|s| s.stroke.is_some())
+        });
+        let result = match warm {
+            Some(s) => Ok(s),
+            None => {
+                if self.mode == ArmSearch::Continuation
+                    && let Some((p_m, d, angle)) = self.out_of_reach
+                {
+                    let moved = (position - p_m).norm();
+                    if moved < 0.5 * d {
+                        return Err(ArmError::Unreachable {
+                            distance: d - moved,
+                            normal_angle: angle,
+                        });
+                    }
+                }
+                let r = robot.impact(&target, t_i, guess.as_ref(), &opts);
+                self.out_of_reach = match r {
+                    Err(ArmError::Unreachable {
+                        distance,
+                        normal_angle,
+                    }) => Some((*position, distance, normal_angle)),
+                    _ => None,
+                };
+                r
+            }
+        };
+        match result {
+            Ok(s) => {
+                self.out_of_reach = None;
+                self.last_ok = Some((t_i, s.state.q));
+                if self.best.is_none_or(|b| s.cost < b.1) {
+                    self.best = Some((t_i, s.cost, s.state.q));
+                }
+                Ok(s.cost)
+            }
+            Err(e) => {
+                let rank = miss_rank(robot, &e, velocity.norm());
+                if self
+                    .closest
+                    .is_none_or(|c| rank.0 < c.0.0 || (rank.0 == c.0.0 && rank.1 < c.0.1))
+                {
+                    self.closest = Some((rank, t_i, e));
+                }
+                Err(e)
+            }
+        }
+    }
+}
+
+/// One command tick of the SE(3) plan's tracking ([`track_plan`]): the joint state reached
+/// and commanded, and the arm's paddle against the plan's there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackSample {
+    /// Time, s.
+    pub t: f64,
+    /// Joint positions reached (rad or m).
+    pub q: JointVec,
+    /// Joint velocities commanded (rad/s or m/s).
+    pub qd: JointVec,
+    /// |p(q) − p_plan(t)|, m.
+    pub position_error: f64,
+    /// Angle between the arm's paddle normal and the plan's, rad.
+    pub normal_error: f64,
+    /// |J_v(q) q̇ − ṗ_plan(t)| of the paddle centre, m/s.
+    pub velocity_error: f64,
+}
+
+/// Tracks the plan's SE(3) paddle trajectory (`motion`: the optimal arc and the
+/// constant-velocity hold) from t = 0 to the impact `motion.impact_time` by differential IK
+/// on the arm ([`Robot::track`]: damped least squares on the centre and the normal,
+/// null-space motion towards the rest posture and away from the limits) from the arm's
+/// start posture, calling `on_sample` at every command tick (the last at or before t_i).
+/// The report's margins say whether the tracked motion is within the joint limits (they
+/// are not enforced). The alternative to the joint-space plan ([`JointPlan`]); allocates
+/// nothing.
+pub fn track_plan(
+    arm: &Arm,
+    motion: &crate::stroke::PaddleMotion,
+    opts: &arm_kinematics::TrackOptions,
+    mut on_sample: impl FnMut(&TrackSample),
+) -> Result<arm_kinematics::TrackReport, Error> {
+    let robot = arm.robot();
+    let chain = robot.chain();
+    // The plan's paddle frame: the arm's paddle frame is the tip frame turned onto the
+    // mount's normal (`paddle_orientation`), whose z is the normal; the tracker steers the
+    // normal and leaves the roll about it free, as the rebound does.
+    let mut motion_error: Option<Error> = None;
+    let nan = arm_kinematics::PaddleReference {
+        position: Vector3::repeat(f64::NAN),
+        velocity: Vector3::zeros(),
+        orientation: Rotation3::identity(),
+        angular_velocity: Vector3::zeros(),
+    };
+    let mut sample_error: Option<ArmError> = None;
+    let report = robot.track(
+        0.0,
+        motion.impact_time,
+        |t| match motion.eval(t) {
+            Ok(p) => arm_kinematics::PaddleReference {
+                position: p.position,
+                velocity: p.velocity,
+                orientation: p.orientation,
+                angular_velocity: p.angular_velocity,
+            },
+            Err(e) => {
+                motion_error.get_or_insert(e);
+                nan
+            }
+        },
+        opts,
+        |t, q, qd| {
+            let (Ok(reference), Ok(pose), Ok((v, _))) = (
+                motion.eval(t),
+                chain.fk(q.as_slice()),
+                chain.paddle_twist(q.as_slice(), qd.as_slice()),
+            ) else {
+                sample_error.get_or_insert(ArmError::BadInput {
+                    field: "tracking",
+                    what: "forward kinematics failed at a tick",
+                    value: t,
+                });
+                return;
+            };
+            on_sample(&TrackSample {
+                t,
+                q: *q,
+                qd: *qd,
+                position_error: (pose.paddle_position - reference.position).norm(),
+                normal_error: pose.paddle_normal.angle(&reference.normal()),
+                velocity_error: (v - reference.velocity).norm(),
+            });
+        },
+    );
+    if let Some(e) = motion_error {
+        return Err(e);
+    }
+    if let Some(e) = sample_error {
+        return Err(e.into());
+    }
+    Ok(report?)
+}
+
+/// The sampling step of the paddle-limit check along the joint plan, s: the arm's paddle
+/// speed, acceleration and angular speed are functions of the joint cubics through forward
+/// kinematics, with no closed-form extremum; a sampled maximum of a smooth f misses the true
+/// one by at most |f''| h² / 8 (1.25e-7 |f''| at 1 ms).
+pub const LIMIT_CHECK_STEP: f64 = 1e-3;
+
+/// Checks the arm's paddle (forward kinematics of the joint plan, [`JointPlan::paddle_at`])
+/// against `limits` from t = 0 to `t_end` (the impact plus the constant-velocity time δ, as
+/// for the free paddle), sampled every [`LIMIT_CHECK_STEP`] (and at `t_end`): the first limit
+/// exceeded (speed, acceleration, angular speed in that order) is [`Error::Infeasible`] with
+/// its sampled peak and when.
+pub fn check_paddle_limits(
+    plan: &JointPlan,
+    t_end: f64,
+    limits: &crate::impact::PaddleLimits,
+) -> Result<(), Error> {
+    use crate::impact::LimitedQuantity;
+    if limits.is_unlimited() {
+        return Ok(());
+    }
+    let count = (t_end / LIMIT_CHECK_STEP).ceil().max(0.0) as usize;
+    // (peak, time) of speed, acceleration, angular speed.
+    let mut peaks = [(0.0_f64, 0.0_f64); 3];
+    for k in 0..=count {
+        let t = (k as f64 * LIMIT_CHECK_STEP).min(t_end);
+        let p = plan.paddle_at(t)?;
+        for (peak, v) in peaks.iter_mut().zip([
+            p.velocity.norm(),
+            p.acceleration.norm(),
+            p.angular_velocity.norm(),
+        ]) {
+            if v > peak.0 {
+                *peak = (v, t);
+            }
+        }
+    }
+    for ((quantity, limit), (peak, time)) in [
+        (LimitedQuantity::Speed, limits.max_speed),
+        (LimitedQuantity::Acceleration, limits.max_acceleration),
+        (LimitedQuantity::AngularSpeed, limits.max_angular_speed),
+    ]
+    .into_iter()
+    .zip(peaks)
+    {
+        if peak > limit {
+            return Err(Error::Infeasible {
+                quantity,
+                peak,
+                limit,
+                time,
+            });
+        }
+    }
+    Ok(())
+}
