@@ -365,7 +365,10 @@ pub(crate) fn impact_state(protocol: &Protocol, case: &PaperCase) -> ImpactState
         impact_time: protocol.impact_time,
         target: Vector3::from(protocol.target_position),
         flight_time: protocol.flight_time_after_impact,
-        spin_after_yz: (case.spin_after_yz[0], case.spin_after_yz[1]),
+        spin_after: batting_planner::request::SpinAfter {
+            y: case.spin_after_yz[0],
+            z: case.spin_after_yz[1],
+        },
     }
 }
 

@@ -121,20 +121,6 @@ pub struct ImpactSolution {
     pub feasible_starts: usize,
 }
 
-/// SplitMix64 (Steele, Lea and Flood 2014): the starts' deterministic stream.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
-
 struct PoseResult {
     q: [f64; MAX_JOINTS],
     position: f64,
@@ -787,11 +773,12 @@ pub fn solve_impact(
         ImpactCost::Stroke { start, .. } => start.q,
         ImpactCost::Rest { rest, .. } => *rest,
     };
-    let mut rng = SplitMix64(opts.seed);
+    // SplitMix64 (Steele, Lea and Flood 2014): the starts' deterministic stream.
+    let mut rng = seeded_rng::SplitMix64::new(opts.seed);
     for k in 0..opts.starts {
         let mut q = [0.0; MAX_JOINTS];
         for (i, j) in chain.joints().iter().enumerate() {
-            let u = rng.next_f64();
+            let u = rng.uniform();
             q[i] = if k % 2 == 1 {
                 (reference[i] + NEAR * (2.0 * u - 1.0)).clamp(j.lower, j.upper)
             } else if j.kind == JointKind::Continuous {

@@ -41,7 +41,7 @@ fn loads_the_moving_joints_in_chain_order() {
 #[test]
 fn planar_arm_matches_its_closed_form() {
     let c = planar();
-    let mut rng = Rng(1);
+    let mut rng = Rng::new(1);
     for _ in 0..1000 {
         let q = rng.config(&c, 0.0);
         let (t1, t12, t123) = (q[0], q[0] + q[1], q[0] + q[1] + q[2]);
@@ -64,7 +64,7 @@ fn planar_arm_matches_its_closed_form() {
 fn gantry_matches_its_closed_form() {
     let c = gantry();
     let (br, bp) = gantry_base();
-    let mut rng = Rng(2);
+    let mut rng = Rng::new(2);
     for _ in 0..1000 {
         let q = rng.config(&c, 0.0);
         let w = Vector3::new(GANTRY_X, q[0], GANTRY_Z0 + q[1]);
@@ -120,7 +120,7 @@ fn panda_matches_an_independent_dh_product() {
     let mut base = Matrix4::identity();
     base.fixed_view_mut::<3, 3>(0, 0).copy_from(&br);
     base.fixed_view_mut::<3, 1>(0, 3).copy_from(&bp);
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     for _ in 0..1000 {
         let q = rng.config(&c, 0.0);
         let mut t = base;
@@ -158,7 +158,7 @@ fn panda_at_zero_is_the_published_home_geometry() {
 
 #[test]
 fn jacobians_match_central_differences() {
-    let mut rng = Rng(4);
+    let mut rng = Rng::new(4);
     for (chain, _) in [
         (planar(), "planar"),
         (gantry(), "gantry"),
@@ -192,7 +192,7 @@ fn jacobians_match_central_differences() {
 #[test]
 fn paddle_twist_is_the_jacobian_times_the_rates() {
     let c = panda();
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let q = rng.config(&c, 0.0);
     let qd = rng.velocity(&c, 1.0);
     let (v, w) = c.paddle_twist(q.as_slice(), qd.as_slice()).unwrap();

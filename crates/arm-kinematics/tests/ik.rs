@@ -37,7 +37,7 @@ fn within_limits(chain: &Chain, s: &JointState) {
 /// solution meets the target to 1e-10 (position m, normal rad, velocity m/s) and lies
 /// within the limits; the success rate is stated per arm.
 fn residuals_on_reachable_targets(chain: &Chain, trials: usize, seed: u64, min_success: f64) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let cost = rest_cost(chain);
     let opts = IkOptions::default();
     let mut ok = 0;
@@ -334,7 +334,7 @@ fn panda_strokes_from_rest_to_random_nearby_impacts() {
     // limit; the fraction found is printed (limits make some infeasible).
     let robot = panda_robot();
     let c = robot.chain();
-    let mut rng = Rng(31);
+    let mut rng = Rng::new(31);
     let (mut ok, n) = (0, 100);
     let mut reasons = std::collections::BTreeMap::new();
     for _ in 0..n {

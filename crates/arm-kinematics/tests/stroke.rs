@@ -22,7 +22,7 @@ fn sampled(c: &Cubic, t1: f64) -> (f64, f64, f64, f64) {
 
 #[test]
 fn closed_form_extremes_bound_and_match_dense_sampling() {
-    let mut rng = Rng(21);
+    let mut rng = Rng::new(21);
     for _ in 0..2000 {
         let t1 = rng.uniform(0.05, 1.5);
         let c = Cubic::hermite(
@@ -50,7 +50,7 @@ fn closed_form_extremes_bound_and_match_dense_sampling() {
 
 #[test]
 fn hermite_meets_its_boundary_values_and_its_cost_is_the_integral() {
-    let mut rng = Rng(22);
+    let mut rng = Rng::new(22);
     for _ in 0..500 {
         let (q0, v0, q1, v1, t1) = (
             rng.uniform(-2.0, 2.0),

@@ -85,10 +85,10 @@ fn backspin() -> Scenario {
         impact_time: pr["impact_time"].as_f64().unwrap(),
         target: vec3(&pr["target_position"]),
         flight_time: pr["flight_time_after_impact"].as_f64().unwrap(),
-        spin_after_yz: (
-            c["spin_after_yz"][0].as_f64().unwrap(),
-            c["spin_after_yz"][1].as_f64().unwrap(),
-        ),
+        spin_after: batting_planner::request::SpinAfter {
+            y: c["spin_after_yz"][0].as_f64().unwrap(),
+            z: c["spin_after_yz"][1].as_f64().unwrap(),
+        },
     })
     .unwrap()
 }

@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 
 use batting_planner::Error;
 use batting_planner::params::PlannerParameters;
+use batting_planner::request::SpinAfter;
 
 use crate::overrides::ParameterOverrides;
 use crate::scenario::{BallInput, ImpactSpec, Scenario, SpinYz, TargetSpec};
@@ -26,7 +27,7 @@ pub struct ImpactState {
     /// Wanted flight time after the impact, s.
     pub flight_time: f64,
     /// Wanted post-impact spin (y, z components), rad/s.
-    pub spin_after_yz: (f64, f64),
+    pub spin_after: SpinAfter,
 }
 
 impl Scenario {
@@ -86,8 +87,8 @@ impl Scenario {
                 position: a(state.target),
                 flight_time: state.flight_time,
                 spin: SpinYz {
-                    y: state.spin_after_yz.0,
-                    z: state.spin_after_yz.1,
+                    y: state.spin_after.y,
+                    z: state.spin_after.z,
                 },
             },
             paddle: None,
@@ -113,7 +114,7 @@ mod tests {
             impact_time: 0.1,
             target: Vector3::new(2.055, 0.768, 0.02),
             flight_time: 0.6,
-            spin_after_yz: (-100.0, 0.0),
+            spin_after: SpinAfter { y: -100.0, z: 0.0 },
         }
     }
 

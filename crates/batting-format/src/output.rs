@@ -216,7 +216,7 @@ impl JointsOut {
                 velocity: margin(&st.margins.velocity),
                 acceleration: margin(&st.margins.acceleration),
             },
-            table_clearance: j.table_clearance.map(|(h, t)| [h, t]),
+            table_clearance: j.table_clearance.map(|c| [c.height, c.time]),
             names,
         }
     }
@@ -686,9 +686,9 @@ impl PlanOutput {
                     .weak_spin_axes
                     .iter()
                     .flatten()
-                    .map(|(axis, sigma)| WeakAxisOut {
-                        axis: (*axis).into(),
-                        sigma: *sigma,
+                    .map(|a| WeakAxisOut {
+                        axis: a.axis.into(),
+                        sigma: a.sigma,
                     })
                     .collect(),
                 position_sigma: [0, 1, 2].map(|k| e.covariance[(k, k)].sqrt()),

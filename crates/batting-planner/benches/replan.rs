@@ -57,7 +57,7 @@ impl Case {
             .plan_from(0.0, &req.paddle(), &req, None, &WarmGuess::default())
             .unwrap()
             .plan;
-        let (_, landing) = replanner.landing_sensitivity().unwrap();
+        let landing = replanner.landing_sensitivity().unwrap().sensitivity;
         let pose = first.motion.eval(t_now).unwrap();
         let paddle = PaddleStart {
             position: pose.position,
@@ -99,7 +99,7 @@ impl Case {
         let mut case = Self::new(t_now - gap);
         let (truth, warm) = (case.truth, case.warm);
         let previous = case.warm(&truth, &warm).plan;
-        let (_, landing) = case.replanner.landing_sensitivity().unwrap();
+        let landing = case.replanner.landing_sensitivity().unwrap().sensitivity;
         let pose = previous.motion.eval(t_now).unwrap();
         case.paddle = PaddleStart {
             position: pose.position,

@@ -86,9 +86,18 @@ pub struct JointPlan {
     /// The paddle's angular velocity at the impact, body frame, rad/s (the joint
     /// solution's: it moves the contact point's velocity when contact is off-centre).
     pub paddle_angular_velocity: Vector3<f64>,
-    /// The lowest paddle-centre height over the table along the motion, m, and when, s
-    /// (`None` if the paddle is never over the table).
-    pub table_clearance: Option<(f64, f64)>,
+    /// The lowest paddle-centre height over the table along the motion and when (`None` if
+    /// the paddle is never over the table).
+    pub table_clearance: Option<TableClearance>,
+}
+
+/// The paddle centre's lowest height above the table top while over the table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableClearance {
+    /// Height above the table top, m.
+    pub height: f64,
+    /// When, s.
+    pub time: f64,
 }
 
 impl JointPlan {
@@ -228,7 +237,7 @@ pub fn joint_plan(arm: &Arm, solution: &ImpactSolution) -> Result<JointPlan, Err
         solution: *solution,
         stroke,
         paddle_angular_velocity: orientation.inverse() * w,
-        table_clearance: clearance,
+        table_clearance: clearance.map(|(height, time)| TableClearance { height, time }),
     })
 }
 

@@ -102,9 +102,18 @@ impl BallPath {
     }
 }
 
+/// Where a ball centre is relative to the paddle disc ([`distance_to_disc`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiscDistance {
+    /// Distance from the centre to the nearest point of the disc, m.
+    pub distance: f64,
+    /// Signed offset along the paddle normal, n·(c − p_P), m.
+    pub normal_offset: f64,
+}
+
 /// Distance from a ball centre `c` to the paddle disc (a flat disc of radius `radius` at
-/// the paddle's centre, normal n), m; and the signed normal offset n·(c − p_P).
-pub fn distance_to_disc(pose: &PaddlePose, radius: f64, c: &Vector3<f64>) -> (f64, f64) {
+/// the paddle's centre, normal n), and the signed normal offset n·(c − p_P).
+pub fn distance_to_disc(pose: &PaddlePose, radius: f64, c: &Vector3<f64>) -> DiscDistance {
     let n = pose.normal();
     let rel = c - pose.position;
     let d = n.dot(&rel);
@@ -114,7 +123,10 @@ pub fn distance_to_disc(pose: &PaddlePose, radius: f64, c: &Vector3<f64>) -> (f6
     } else {
         d.hypot(rho - radius)
     };
-    (dist, d)
+    DiscDistance {
+        distance: dist,
+        normal_offset: d,
+    }
 }
 
 /// The closest approach of the incoming ball to the paddle over the optimal arc.
@@ -200,7 +212,7 @@ fn clearance_fixed_step(
     let t_hi = motion.arc_end();
     let gap = |t: f64| -> Result<f64, Error> {
         let pose = motion.eval(t)?;
-        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &position_at(t)?);
+        let dist = distance_to_disc(&pose, params.paddle_radius, &position_at(t)?).distance;
         Ok(dist - params.ball.r)
     };
     if t_hi <= t_lo {
@@ -292,7 +304,7 @@ fn clearance_along(
     let sample = |t: f64| -> Result<(f64, f64), Error> {
         let pose = motion.eval(t)?;
         let ball = ball_at(t)?;
-        let (dist, _) = distance_to_disc(&pose, params.paddle_radius, &ball.position);
+        let dist = distance_to_disc(&pose, params.paddle_radius, &ball.position).distance;
         let bound = ball.velocity.norm()
             + pose.velocity.norm()
             + pose.angular_velocity.norm() * params.paddle_radius;

@@ -11,8 +11,20 @@ use ball_estimation::{MAX_TRACK_LEN as ESTIMATOR_MAX_TRACK_LEN, Model, Observati
 use nalgebra::Vector3;
 
 use crate::Error;
+use crate::timed::TimedBallState;
+
+/// [`estimate_start`]'s result: the fitted state at the track's last measurement and the
+/// estimate behind it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatedStart {
+    /// The state (spin included) at the last measurement, on the track's clock.
+    pub fit: TimedBallState,
+    /// The spin's estimate, its σ, the weak axes and the fit's diagnostics.
+    pub estimate: BallEstimate,
+}
 
 pub use ball_estimation::SpinPrior;
+pub use ball_estimation::fit::WeakAxis;
 pub use ball_estimation::fit::{DEFAULT_SPIN_SIGMA, MIN_SPIN_POINTS, MIN_SPIN_SPAN};
 
 /// What the estimate says of the spin (it is not known: the plan reports it).
@@ -28,7 +40,7 @@ pub struct BallEstimate {
     pub covariance: nalgebra::SMatrix<f64, 9, 9>,
     /// Spin directions the track leaves to the prior (unit vector, posterior σ in rad/s);
     /// `None` entries unused. The component along the flight is the usual one.
-    pub weak_spin_axes: [Option<(Vector3<f64>, f64)>; 3],
+    pub weak_spin_axes: [Option<WeakAxis>; 3],
     /// Measurements the fit rejected as outliers.
     pub rejected: usize,
     /// Table bounces the fitted flight makes within the track.
@@ -60,7 +72,7 @@ pub fn estimate_start(
     points: &[aero_solve::Measurement],
     prior: SpinPrior,
     position_sigma: f64,
-) -> Result<((f64, BallState), BallEstimate), Error> {
+) -> Result<EstimatedStart, Error> {
     if points.is_empty() || points.len() > ESTIMATOR_MAX_TRACK_LEN {
         return Err(Error::InvalidField {
             field: "ball.track",
@@ -96,10 +108,7 @@ pub fn estimate_start(
     .map_err(lift)?;
     let state = BallState::new(pred.position(), pred.velocity(), pred.spin());
     let c = &pred.covariance;
-    let mut weak = [None; 3];
-    for (w, a) in weak.iter_mut().zip(fit.weak_spin_axes.iter()) {
-        *w = a.map(|a| (a.axis, a.sigma));
-    }
+    let weak = fit.weak_spin_axes;
     let estimate = BallEstimate {
         time: pred.t,
         spin: pred.spin(),
@@ -110,7 +119,13 @@ pub fn estimate_start(
         bounces: fit.bounces.len(),
         position_rms: fit.position_rms,
     };
-    Ok(((pred.t, state), estimate))
+    Ok(EstimatedStart {
+        fit: TimedBallState {
+            time: pred.t,
+            state,
+        },
+        estimate,
+    })
 }
 
 /// The 1σ of the three components from `k` of a covariance.

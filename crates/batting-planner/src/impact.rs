@@ -204,9 +204,18 @@ pub fn select_plane(
     Ok((t, state))
 }
 
+/// An open interval of time, s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeWindow {
+    /// Its start, s.
+    pub start: f64,
+    /// Its end, s.
+    pub end: f64,
+}
+
 /// The open interval of a path between the ball's bounce on our half and its next bounce (or
 /// the end of the path), s, in which the workspace selection looks; or why there is none.
-pub fn strike_window(path: &HybridPath) -> Result<(f64, f64), UnreturnableReason> {
+pub fn strike_window(path: &HybridPath) -> Result<TimeWindow, UnreturnableReason> {
     // Events after our bounce do not disqualify the ball here: they end the window.
     let first_ours = path.bounces().iter().find(|b| b.half == Half::Ours);
     let until = first_ours.map_or(f64::INFINITY, |b| b.t);
@@ -229,7 +238,10 @@ pub fn strike_window(path: &HybridPath) -> Result<(f64, f64), UnreturnableReason
         .iter()
         .find(|n| n.t > b.t)
         .map_or(path.t_end(), |n| n.t);
-    Ok((b.t, next))
+    Ok(TimeWindow {
+        start: b.t,
+        end: next,
+    })
 }
 
 /// The workspace selection's result.
@@ -260,7 +272,10 @@ pub fn select_in_workspace(
     earliest: f64,
     mut objective: impl FnMut(f64) -> Result<f64, Error>,
 ) -> Result<WorkspaceChoice, Error> {
-    let (tw0, tw1) = strike_window(path)?;
+    let TimeWindow {
+        start: tw0,
+        end: tw1,
+    } = strike_window(path)?;
     let lo = tw0.max(earliest);
     // The window's far end is the next bounce (or the path's end): stay just before it, on
     // the arc that arrives there.

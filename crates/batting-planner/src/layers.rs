@@ -7,6 +7,17 @@ use nalgebra::Vector3;
 use crate::Error;
 use crate::params::PlannerParameters;
 use crate::request::{SpinAfter, TrackSigmas};
+use crate::timed::TimedBallState;
+
+/// [`forward_track`]'s result: the track's fitted state at its last measurement, and that
+/// state flown to the impact time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackPrediction {
+    /// The fitted state at the last measurement, on the track's clock.
+    pub fit: TimedBallState,
+    /// The state at t_i.
+    pub at_impact: BallState,
+}
 
 /// Eq. (7) on a track: the fitted state at the last measurement, and the state at t_i.
 pub fn forward_track(
@@ -15,9 +26,15 @@ pub fn forward_track(
     spin: Vector3<f64>,
     sigmas: TrackSigmas,
     t_i: f64,
-) -> Result<((f64, BallState), BallState), Error> {
+) -> Result<TrackPrediction, Error> {
     let pred = aero_solve::forward(params, points, &spin, t_i, &track_options(sigmas))?;
-    Ok(((pred.fit.time, pred.fit.state), pred.state))
+    Ok(TrackPrediction {
+        fit: TimedBallState {
+            time: pred.fit.time,
+            state: pred.fit.state,
+        },
+        at_impact: pred.state,
+    })
 }
 
 /// The track fit alone: the fitted state at the last measurement, on the track's clock.
@@ -26,7 +43,7 @@ pub fn fit_track(
     points: &[aero_solve::Measurement],
     spin: Vector3<f64>,
     sigmas: TrackSigmas,
-) -> Result<(f64, BallState), Error> {
+) -> Result<TimedBallState, Error> {
     fit_track_from(params, points, spin, sigmas, None)
 }
 
@@ -38,13 +55,16 @@ pub fn fit_track_from(
     spin: Vector3<f64>,
     sigmas: TrackSigmas,
     guess: Option<&BallState>,
-) -> Result<(f64, BallState), Error> {
+) -> Result<TimedBallState, Error> {
     let opts = aero_solve::TrackOptions {
         initial_guess: guess.map(|g| (g.position, g.velocity)),
         ..track_options(sigmas)
     };
     let fit = aero_solve::fit_track(params, points, &spin, &opts)?;
-    Ok((fit.time, fit.state))
+    Ok(TimedBallState {
+        time: fit.time,
+        state: fit.state,
+    })
 }
 
 /// The track fit's options for the measurement noise.
@@ -94,14 +114,18 @@ pub fn return_watch(impact: &BallState, target: &Vector3<f64>) -> aero_solve::fl
     }
 }
 
-/// Liu et al. (2012): v⁺ from the closed form of model (6).
+/// Liu et al. (2012): the ball's velocity and spin just after the impact, v⁺ and ω⁺, from the
+/// closed form of model (6).
 pub fn backward_liu(
     p: &PlannerParameters,
     impact: &BallState,
     target: &Vector3<f64>,
     flight_time: f64,
     spin_after: SpinAfter,
-) -> Result<(Vector3<f64>, Vector3<f64>), Error> {
+) -> Result<reset_map::BallTwist, Error> {
     let sol = aero_solve::liu_backward(&p.ball, &request(impact, target, flight_time, spin_after))?;
-    Ok((sol.velocity_after, sol.spin_after))
+    Ok(reset_map::BallTwist {
+        velocity: sol.velocity_after,
+        spin: sol.spin_after,
+    })
 }

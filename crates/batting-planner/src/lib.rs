@@ -44,6 +44,7 @@ pub mod replan;
 pub mod request;
 pub mod stages;
 pub mod stroke;
+mod timed;
 
 pub use error::Error;
 pub use params::PlannerParameters;

@@ -1,7 +1,6 @@
 //! What a plan is: the impact, the paddle there, its commanded motion, the plan's checks
 //! of itself and the stage times. Made by [`crate::plan()`] and [`crate::replan`].
 
-use ball_dynamics::BallState;
 use nalgebra::{Rotation3, Vector3};
 
 use crate::arm::JointPlan;
@@ -67,14 +66,7 @@ pub struct StageTimes {
     pub total: f64,
 }
 
-/// A ball's state and the time at which it holds (on the request's clock).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TimedBallState {
-    /// The time, s.
-    pub time: f64,
-    /// The ball's state then.
-    pub state: BallState,
-}
+pub use crate::timed::TimedBallState;
 
 /// A plan: the impact, the paddle's state there, and its commanded motion.
 #[derive(Debug, Clone)]

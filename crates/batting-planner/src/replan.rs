@@ -119,7 +119,17 @@ pub struct Replanner {
     path: Option<HybridPath>,
     scratch: Option<se3_geodesic::Scratch>,
     /// The last backward solution's sensitivity, with the `v⁺` it belongs to.
-    landing: Option<(Vector3<f64>, LandingSensitivity)>,
+    landing: Option<SolvedLanding>,
+}
+
+/// A backward solution's landing sensitivity with the post-impact velocity it was solved at
+/// ([`Replanner::landing_sensitivity`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolvedLanding {
+    /// The solution's v⁺, m/s.
+    pub velocity_after: Vector3<f64>,
+    /// The landing's sensitivity to v⁺ there.
+    pub sensitivity: LandingSensitivity,
 }
 
 impl Replanner {
@@ -131,7 +141,7 @@ impl Replanner {
     /// The landing sensitivity of this replanner's last backward solution (method
     /// `"full"`), with the `v⁺` it belongs to: what [`Replanner::replan`] corrects the
     /// previous `v⁺` with when the previous plan is that solution's.
-    pub fn landing_sensitivity(&self) -> Option<(Vector3<f64>, LandingSensitivity)> {
+    pub fn landing_sensitivity(&self) -> Option<SolvedLanding> {
         self.landing
     }
 
@@ -174,8 +184,10 @@ impl Replanner {
                 velocity_after: Some(v),
                 shooting: motion.trajectory.shooting_guess_at(t_now).ok(),
                 // Only this replanner's own last solution, if it is the previous plan's.
-                landing: self.landing.and_then(|(v_memo, l)| {
-                    (v_memo == v && l.impact_position == previous.impact.ball_position).then_some(l)
+                landing: self.landing.and_then(|memo| {
+                    let l = memo.sensitivity;
+                    (memo.velocity_after == v && l.impact_position == previous.impact.ball_position)
+                        .then_some(l)
                 }),
             }
         } else {
@@ -365,16 +377,14 @@ impl Replanner {
         )?;
         check_above_floor(p, &impact_state)?;
         if let Some(work) = st.backward {
-            self.landing = work.jacobian.map(|jacobian| {
-                (
-                    st.v_after,
-                    LandingSensitivity {
-                        jacobian,
-                        impact_position: impact_state.position,
-                        target: req.target,
-                        flight_time: req.flight_time,
-                    },
-                )
+            self.landing = work.jacobian.map(|jacobian| SolvedLanding {
+                velocity_after: st.v_after,
+                sensitivity: LandingSensitivity {
+                    jacobian,
+                    impact_position: impact_state.position,
+                    target: req.target,
+                    flight_time: req.flight_time,
+                },
             });
         }
         let Stroke {

@@ -270,14 +270,14 @@ pub(crate) fn stroke_from(
             (sol.velocity_after, Some(flown), Some(work))
         }
         BackwardMethod::Liu => {
-            let (v, _) = layers::backward_liu(
+            let after = layers::backward_liu(
                 p,
                 impact_state,
                 &req.target,
                 req.flight_time,
                 req.spin_after,
             )?;
-            (v, None, None)
+            (after.velocity, None, None)
         }
     };
     let backward_us = micros(t0);
@@ -396,9 +396,8 @@ pub(crate) fn known_ball_estimated(req: &PlanRequest) -> Result<KnownBall, Error
         ..
     } = &req.ball
     {
-        let (start, estimate) =
-            crate::estimate::estimate_start(&p.ball, points, *prior, sigmas.position)?;
-        return Ok(((start, None), Some(estimate)));
+        let est = crate::estimate::estimate_start(&p.ball, points, *prior, sigmas.position)?;
+        return Ok((((est.fit.time, est.fit.state), None), Some(est.estimate)));
     }
     Ok((known_ball_given(req)?, None))
 }
@@ -416,9 +415,8 @@ fn known_ball_given(req: &PlanRequest) -> Result<((f64, BallState), Option<BallS
             },
             ImpactSelection::Time,
         ) => {
-            let (start, at) =
-                layers::forward_track(&p.ball, points, *spin, *sigmas, req.impact_time)?;
-            (start, Some(at))
+            let pred = layers::forward_track(&p.ball, points, *spin, *sigmas, req.impact_time)?;
+            ((pred.fit.time, pred.fit.state), Some(pred.at_impact))
         }
         (
             BallSource::Track {
@@ -428,7 +426,10 @@ fn known_ball_given(req: &PlanRequest) -> Result<((f64, BallState), Option<BallS
                 ..
             },
             _,
-        ) => (layers::fit_track(&p.ball, points, *spin, *sigmas)?, None),
+        ) => {
+            let fit = layers::fit_track(&p.ball, points, *spin, *sigmas)?;
+            ((fit.time, fit.state), None)
+        }
     })
 }
 

@@ -182,7 +182,8 @@ fn the_landing_sensitivity_saves_the_backward_iterations() {
         .plan_from(0.0, &req.paddle(), &req, None, &WarmGuess::default())
         .unwrap()
         .plan;
-    let (v, sensitivity) = replanner.landing_sensitivity().unwrap();
+    let solved = replanner.landing_sensitivity().unwrap();
+    let (v, sensitivity) = (solved.velocity_after, solved.sensitivity);
     assert_eq!(v, first.impact.ball_velocity_after);
     assert_eq!(sensitivity.impact_position, first.impact.ball_position);
     let t_now = 0.25;

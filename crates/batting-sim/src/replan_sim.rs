@@ -290,7 +290,8 @@ fn truth_of(req: &PlanRequest) -> Result<(f64, BallState), Error> {
             spin,
             sigmas,
             ..
-        } => layers::fit_track(&req.params().ball, points, *spin, *sigmas),
+        } => layers::fit_track(&req.params().ball, points, *spin, *sigmas)
+            .map(|fit| (fit.time, fit.state)),
     }
 }
 
@@ -387,20 +388,14 @@ pub fn run_trial_with_motion(
                 batting_planner::estimate::SpinPrior::default(),
                 fit_sigmas.position,
             )
-            .map(|(start, _)| start)
+            .map(|est| est.fit)
         } else {
             layers::fit_track_from(&p.ball, window, spin, fit_sigmas, guess.as_ref())
         };
         estimation_us += t0.elapsed().as_secs_f64() * 1e6;
         let fit = fit?;
-        previous = Some(fit);
-        Ok((
-            hi,
-            TimedBallState {
-                time: fit.0,
-                state: fit.1,
-            },
-        ))
+        previous = Some((fit.time, fit.state));
+        Ok((hi, fit))
     };
 
     // The first plan, from the paddle's start state at t = startup.

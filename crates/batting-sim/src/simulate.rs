@@ -189,7 +189,7 @@ pub fn simulate_motion(
                     }
                 };
                 let c = Vector3::new(hit.y[0], hit.y[1], hit.y[2]);
-                let (_, d) = contact::distance_to_disc(&pose, p.paddle_radius, &c);
+                let d = contact::distance_to_disc(&pose, p.paddle_radius, &c).normal_offset;
                 let n = pose.normal();
                 let rho = ((c - pose.position) - n * d).norm();
                 if rho <= p.paddle_radius {

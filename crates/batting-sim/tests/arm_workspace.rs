@@ -94,7 +94,8 @@ fn fixed_time_misses(cfg: &BatchConfig, r: &batch::BallRecord) -> Vec<(f64, ArmE
         &ball_dynamics::FlightOptions::planning(),
     )
     .unwrap();
-    let (t0, t1) = strike_window(&path).unwrap();
+    let w = strike_window(&path).unwrap();
+    let (t0, t1) = (w.start, w.end);
     let ws = workspace();
     let mut out = Vec::new();
     let mut t = t0 + 1e-6;

@@ -67,17 +67,16 @@ pub fn panda() -> Chain {
 /// documentation, "Robot and interface specifications").
 pub const PANDA_ACC: [f64; 7] = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
 
-/// SplitMix64 (Steele, Lea and Flood 2014).
-pub struct Rng(pub u64);
+/// The workspace's one seeded stream (SplitMix64, Steele, Lea and Flood 2014).
+pub struct Rng(pub seeded_rng::SplitMix64);
 
 impl Rng {
+    /// A stream whose state is `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(seeded_rng::SplitMix64::new(seed))
+    }
     pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.uniform()
     }
     pub fn uniform(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.next_f64()
