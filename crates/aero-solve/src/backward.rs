@@ -211,7 +211,16 @@ pub struct BackwardStats {
     pub integrator: rk45::Stats,
     /// Chord steps taken in place of a variational flight (a residual flight with the last
     /// Jacobian, where it was predicted to land), and how many of them landed.
-    pub chord_steps: (usize, usize),
+    pub chord_steps: ChordSteps,
+}
+
+/// The chord steps of one backward solve ([`BackwardStats::chord_steps`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ChordSteps {
+    /// Chord steps taken.
+    pub taken: usize,
+    /// Of those, how many landed within the tolerance.
+    pub landed: usize,
 }
 
 impl BackwardStats {
@@ -758,13 +767,13 @@ impl LeastSquaresProblem<f64, U3, U3> for Problem<'_> {
             let (mut x, mut m) = (self.x, miss);
             for _ in 0..steps {
                 let Some(dx) = lu.solve(&m) else { break };
-                tracker.stats.chord_steps.0 += 1;
+                tracker.stats.chord_steps.taken += 1;
                 x -= dx;
                 let Some(end) = tracker.residual(&x) else {
                     break;
                 };
                 if tracker.converged() {
-                    tracker.stats.chord_steps.1 += 1;
+                    tracker.stats.chord_steps.landed += 1;
                     return None;
                 }
                 let next = end.position - tracker.req.target;

@@ -162,8 +162,9 @@ mod forward;
 pub mod variational;
 
 pub use backward::{
-    BackwardOptions, BackwardRequest, BackwardSolution, BackwardStats, Landing, LiuSolution,
-    MAX_CHORD_STEPS, MIN_LANDING_TOLERANCE, WarmStart, backward, landing, liu_backward,
+    BackwardOptions, BackwardRequest, BackwardSolution, BackwardStats, ChordSteps, Landing,
+    LiuSolution, MAX_CHORD_STEPS, MIN_LANDING_TOLERANCE, WarmStart, backward, landing,
+    liu_backward,
 };
 pub use error::Error;
 pub use forward::{

@@ -522,9 +522,9 @@ pub fn json_lines(
     summary: &Summary,
     timing: bool,
 ) -> Result<String, Error> {
-    let ser = |e: serde_json::Error| Error::InvalidField {
-        field: "batch output",
-        reason: format!("cannot be serialised: {e}"),
+    // The records are plain numbers and strings: a failure here is a broken invariant.
+    let ser = |e: serde_json::Error| Error::Internal {
+        what: format!("the batch output cannot be serialised: {e}"),
     };
     let mut out = String::new();
     for r in results {

@@ -566,10 +566,11 @@ where
     };
     let all = runner(VARIANTS.len() * n, &job);
     if all.len() != VARIANTS.len() * n {
-        return Err(Error::InvalidField {
-            field: "robustness runner",
-            reason: format!(
-                "returned {} outcomes for {} jobs",
+        // The runner's contract is one outcome per job, in order (the CLI's and the
+        // Python package's runners keep it): a mismatch is a bug, not bad input.
+        return Err(Error::Internal {
+            what: format!(
+                "the robustness runner returned {} outcomes for {} jobs",
                 all.len(),
                 VARIANTS.len() * n
             ),

@@ -510,13 +510,11 @@ fn the_study_rejects_what_it_cannot_run() {
     let short = robustness::study(&truth, &cfg(2, Sigmas::zero()), |n, job| {
         (0..n - 1).map(job).collect()
     });
-    assert!(matches!(
-        short,
-        Err(Error::InvalidField {
-            field: "robustness runner",
-            ..
-        })
-    ));
+    // A broken runner contract is a bug (exit 1, "please report it"), not bad input.
+    match short {
+        Err(Error::Internal { what }) => assert!(what.contains("runner returned"), "{what}"),
+        other => panic!("expected an internal error, got {other:?}"),
+    }
     // A track: the study perturbs a state.
     let track = Scenario::from_json(
         r#"{"ball": {"spin": [0, 150, 0], "track": [{"t": 0, "position": [1.2, 0.7, 0.9]},
